@@ -6,8 +6,11 @@ add_executable(koi_solver_tests
   test_window.cpp
   test_outputs.cpp
   test_reference_data.cpp
-  test_impulsive.cpp)
+  test_impulsive.cpp
+  test_poisson.cpp)
 target_link_libraries(koi_solver_tests PRIVATE koi_solver opencv_imgcodecs GTest::gtest_main)
+# test_poisson.cpp checks the solver's internal Poisson solve directly.
+target_include_directories(koi_solver_tests PRIVATE ${CMAKE_SOURCE_DIR}/solver/src)
 target_compile_definitions(koi_solver_tests PRIVATE KOI_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 gtest_discover_tests(koi_solver_tests TEST_PREFIX "solver." DISCOVERY_TIMEOUT 60)
 
