@@ -4,6 +4,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <numbers>
 #include <sstream>
 
 #include <gtest/gtest.h>
@@ -36,6 +37,7 @@ std::string slurp(const std::string& path) {
 struct Row {
   double cycle_t_T, speed, turning_deg, omega, C_M;
   int cycle;
+  double u, v, heading_deg, C_T, C_Tp, C_Tf, area, dt;
 };
 std::vector<Row> read_rows(const std::string& path) {
   std::ifstream in(path);
@@ -47,7 +49,8 @@ std::vector<Row> read_rows(const std::string& path) {
     std::stringstream ss(line);
     std::string cell;
     while (std::getline(ss, cell, ',')) v.push_back(std::stod(cell));
-    rows.push_back({v[15], v[5], v[7], v[16], v[12], static_cast<int>(v[14])});
+    rows.push_back({v[15], v[5], v[7], v[16], v[12], static_cast<int>(v[14]), v[3], v[4], v[6], v[8], v[9],
+                    v[10], v[19], v[21]});
   }
   return rows;
 }
@@ -88,6 +91,18 @@ TEST(SwimmerSimulate, CoarseHalfTailBeatTurnsClockwise) {
     v_end = x.speed;
   }
   EXPECT_LT(cm_up / w_up, 0.0) << "moment should be clockwise in the up stroke";
+  // C_T is the body's momentum rate (docs/swimmer.md): over the run its impulse ∫C_T dt equals
+  // 2 ∫A du_C·ê (units ½ρL³/T), and the friction part is what the pressure thrust leaves.
+  double impulse = 0, momentum = 0;
+  for (size_t k = 1; k < rows.size(); ++k) {
+    const double th = rows[k].heading_deg * std::numbers::pi / 180.0;
+    momentum += 2.0 * rows[k].area *
+                ((rows[k].u - rows[k - 1].u) * std::cos(th) + (rows[k].v - rows[k - 1].v) * std::sin(th));
+    impulse += rows[k].C_T * rows[k].dt;
+    EXPECT_NEAR(rows[k].C_Tf, rows[k].C_T - rows[k].C_Tp, 1e-6);
+  }
+  EXPECT_GT(momentum, 0.0);
+  EXPECT_NEAR(impulse, momentum, 0.01 * std::abs(momentum) + 1e-5);
   EXPECT_GT(v_burst_end, 1.5 * v0) << "the burst accelerates";
   EXPECT_LT(v_end, 0.8 * v_max) << "the coast decelerates";
   // Outputs the rest of the pipeline reads.

@@ -56,6 +56,9 @@ class FishBody final : public solver::Body {
   // Current pose (c.m. in metres, heading of the c.m. frame in rad) and rigid velocities.
   Pose pose() const { return {now_.cm_m, now_.heading_rad}; }
   Vec2 velocity_m_per_s() const { return now_.velocity_m_per_s; }
+  // The c.m. velocity and time at the start of the step in progress (or just completed).
+  Vec2 step_start_velocity_m_per_s() const { return committed_.velocity_m_per_s; }
+  double step_start_time_s() const { return committed_.time_s; }
   double angular_velocity_rad_per_s() const { return now_.angular_velocity_rad_per_s; }
   double time_s() const { return now_.time_s; }
   const BodyState& body_state() const { return state_; }
@@ -101,6 +104,9 @@ struct StepRecord {
   double C_T = 0.0, C_Tp = 0.0, C_Tf = 0.0, C_L = 0.0, C_M = 0.0, C_P = 0.0;
   double C_Tp_thrust = 0.0;  // max(C_Tp, 0): the propulsive part in the Froude efficiency
   double C_T_penalization = 0.0;
+  // Thrust and friction straight from the surface tractions (C_T, C_Tf come from the body's
+  // momentum instead; docs/swimmer.md, "Coefficients").
+  double C_T_surface = 0.0, C_Tf_surface = 0.0;
   double a2 = 0.0, area_L2 = 0.0, inertia_L4 = 0.0;
 };
 
