@@ -39,13 +39,10 @@ StepRecord make_record(const solver::Simulation& sim, const FishBody& fish, doub
   // area on the grid, the mass the coupling moves), exact for the simulated motion. The surface
   // tractions miss much of the friction in the burst, where the oscillating boundary layer is
   // thinner than the probe distance (docs/swimmer.md), so friction is what the pressure leaves.
+  // Called after a step, so the step has a length.
   const double dt_step = fish.time_s() - fish.step_start_time_s();
-  if (dt_step > 0) {
-    const Vec2 accel = (U - fish.step_start_velocity_m_per_s()) / dt_step;
-    r.C_T = rho * F.area_m2 * accel.dot(e) / f0;
-  } else {
-    r.C_T = r.C_T_surface;
-  }
+  const Vec2 accel = (U - fish.step_start_velocity_m_per_s()) / dt_step;
+  r.C_T = rho * F.area_m2 * accel.dot(e) / f0;
   r.C_Tf = r.C_T - r.C_Tp;
   r.C_L = Fsum.dot(right) / f0;
   r.C_M = M / m0;

@@ -3,6 +3,8 @@
 // (2D transform; transform in x with tridiagonal solves in y), for every kind of side.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <random>
 #include <vector>
@@ -16,18 +18,17 @@ namespace {
 // face), +φ at an inflow (Neumann) side.
 double ghost(const std::vector<double>& phi, int nx, int ny, int i, int j, const std::array<Side, 4>& s) {
   double sign = 1.0;
-  auto edge = [&](Side side, int& k, int n, int wrap, int clamp) {
+  auto edge = [&](Side side, int& k, int wrap, int clamp) {
     if (side == Side::periodic) k = wrap;
     else {
       if (side == Side::outflow) sign = -sign;
       k = clamp;
     }
-    (void)n;
   };
-  if (i < 0) edge(s[0], i, nx, i + nx, 0);
-  else if (i >= nx) edge(s[1], i, nx, i - nx, nx - 1);
-  if (j < 0) edge(s[2], j, ny, j + ny, 0);
-  else if (j >= ny) edge(s[3], j, ny, j - ny, ny - 1);
+  if (i < 0) edge(s[0], i, i + nx, 0);
+  else if (i >= nx) edge(s[1], i, i - nx, nx - 1);
+  if (j < 0) edge(s[2], j, j + ny, 0);
+  else if (j >= ny) edge(s[3], j, j - ny, ny - 1);
   return sign * phi[static_cast<size_t>(j) * nx + i];
 }
 
@@ -73,11 +74,11 @@ TEST(SolverPoisson, BothPathsInvertTheDiscreteOperatorForEverySide) {
   std::normal_distribution<double> n01;
   std::vector<double> rhs(static_cast<size_t>(nx) * ny);
   for (double& r : rhs) r = n01(rng);
+  double scale = 0.0;
+  for (double r : rhs) scale = std::max(scale, std::abs(r));
   for (const auto& c : cases) {
     SCOPED_TRACE(c.name);
     const bool singular = c.s[0] != O && c.s[1] != O && c.s[2] != O && c.s[3] != O;
-    double scale = 0.0;
-    for (double r : rhs) scale = std::max(scale, std::abs(r));
     std::vector<double> by_path[2];
     for (int force_2d = 0; force_2d < 2; ++force_2d) {
       PoissonSolver ps(nx, ny, h, c.s[0], c.s[1], c.s[2], c.s[3], force_2d == 1);

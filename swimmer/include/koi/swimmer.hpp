@@ -110,7 +110,7 @@ struct StepRecord {
   double a2 = 0.0, area_L2 = 0.0, inertia_L4 = 0.0;
 };
 
-// Converts the solver's forces on the fish into a StepRecord.
+// Converts the solver's forces on the fish into a StepRecord; call it after sim.step().
 StepRecord make_record(const solver::Simulation& sim, const FishBody& fish, double density_kg_m3,
                        const Vec2& origin_m);
 
