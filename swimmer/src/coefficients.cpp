@@ -44,8 +44,12 @@ StepRecord make_record(const solver::Simulation& sim, const FishBody& fish, doub
   const Vec2 accel = (U - fish.step_start_velocity_m_per_s()) / dt_step;
   r.C_T = rho * F.area_m2 * accel.dot(e) / f0;
   r.C_Tf = r.C_T - r.C_Tp;
-  r.C_L = Fsum.dot(right) / f0;
-  r.C_M = M / m0;
+  // Likewise the lateral force and the moment: Eq. (2a) across the heading and Eq. (2b),
+  // M = d(I_C ω)/dt with the I_C(t) the coupling divides by.
+  r.C_L = rho * F.area_m2 * accel.dot(right) / f0;
+  r.C_M = rho * (fish.angular_momentum_m4_per_s() - fish.step_start_angular_momentum_m4_per_s()) / dt_step / m0;
+  r.C_L_surface = Fsum.dot(right) / f0;
+  r.C_M_surface = M / m0;
   // The solver reports the power the whole body motion gives the fluid; the rigid part of it,
   // −F·u_C − M ω, is kinetic energy the body itself gets back, so the swimmer's output power is
   // what the deformation alone gives (Kern & Koumoutsakos 2006, P_def).
@@ -53,9 +57,11 @@ StepRecord make_record(const solver::Simulation& sim, const FishBody& fish, doub
   r.C_P = (P_total + Fsum.dot(U) + M * w) / p0;
   r.C_Tp_thrust = std::max(r.C_Tp, 0.0);
   r.C_T_penalization = F.penalization_N_per_m.dot(e) / f0;
+  r.C_P_penalization = F.penalization_power_W_per_m / p0;
   r.a2 = fish.deforming_body().model().burst_envelope.value(r.t_T);
   r.area_L2 = F.area_m2 / (L * L);
   r.inertia_L4 = fish.body_state().inertia_L4;
+  r.inertia_grid_L4 = fish.grid_inertia_m4() / (L * L * L * L);
   return r;
 }
 

@@ -32,10 +32,11 @@ FishBody::FishBody(DeformingBody body, FishOptions options) : body_(std::move(bo
   committed_.heading_rad = options_.initial_heading_rad;
   committed_.velocity_m_per_s = options_.initial_velocity_m_per_s;
   committed_.angular_velocity_rad_per_s = options_.initial_angular_velocity_rad_per_s;
-  now_ = committed_;
   state_ = body_.at(0.0);
   const double L = options_.length_m;
-  angular_momentum_m4_per_s_ = state_.inertia_L4 * L * L * L * L * committed_.angular_velocity_rad_per_s;
+  committed_.inertia_m4 = state_.inertia_L4 * L * L * L * L;  // until the first coupling
+  now_ = committed_;
+  angular_momentum_m4_per_s_ = committed_.inertia_m4 * committed_.angular_velocity_rad_per_s;
   update_geometry();
 }
 
@@ -74,6 +75,7 @@ void FishBody::set_time(double t) {
     // I_C(t) ω = const (Eq. 2b without a moment); u_C = const (Eq. 2a without a force).
     const double L = options_.length_m, I = state_.inertia_L4 * L * L * L * L;
     now_.angular_velocity_rad_per_s = angular_momentum_m4_per_s_ / I;
+    now_.inertia_m4 = I;
     if (has_pending_ && std::abs(t - pending_.time_s) <= tiny) pending_ = now_;
   }
   update_geometry();
@@ -169,7 +171,8 @@ void FishBody::couple(const solver::FluidMomentum& f, double /*dt_s*/) {
   const Vec2 U = U_g - w * Vec2(-d.y(), d.x());
   now_.velocity_m_per_s = U;
   now_.angular_velocity_rad_per_s = w;
-  if (has_pending_) pending_.velocity_m_per_s = U, pending_.angular_velocity_rad_per_s = w;
+  now_.inertia_m4 = f.polar_m4;
+  if (has_pending_) pending_.velocity_m_per_s = U, pending_.angular_velocity_rad_per_s = w, pending_.inertia_m4 = f.polar_m4;
 }
 
 std::vector<solver::SurfacePoint> FishBody::surface(double spacing_m) const {
@@ -228,11 +231,13 @@ std::vector<double> FishBody::state() const {
   put(v, now_);
   v.push_back(has_pending_ ? 1.0 : 0.0);
   v.push_back(angular_momentum_m4_per_s_);
+  // Appended after the original 23 values, so older checkpoints still restore.
+  v.insert(v.end(), {committed_.inertia_m4, pending_.inertia_m4, now_.inertia_m4});
   return v;
 }
 
 void FishBody::restore(std::span<const double> v) {
-  if (v.size() != 23) throw std::invalid_argument("fish: checkpoint body state has the wrong size");
+  if (v.size() != 23 && v.size() != 26) throw std::invalid_argument("fish: checkpoint body state has the wrong size");
   auto get = [&](size_t o) {
     Kinematic k;
     k.time_s = v[o], k.cm_m = Vec2(v[o + 1], v[o + 2]), k.heading_rad = v[o + 3];
@@ -243,6 +248,12 @@ void FishBody::restore(std::span<const double> v) {
   has_pending_ = v[21] != 0.0;
   angular_momentum_m4_per_s_ = v[22];
   state_ = body_.at(now_.time_s / options_.period_s);
+  if (v.size() == 26) {
+    committed_.inertia_m4 = v[23], pending_.inertia_m4 = v[24], now_.inertia_m4 = v[25];
+  } else {
+    const double L = options_.length_m;
+    committed_.inertia_m4 = pending_.inertia_m4 = now_.inertia_m4 = state_.inertia_L4 * L * L * L * L;
+  }
   update_geometry();
 }
 

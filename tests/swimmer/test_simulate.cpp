@@ -37,7 +37,7 @@ std::string slurp(const std::string& path) {
 struct Row {
   double cycle_t_T, speed, turning_deg, omega, C_M;
   int cycle;
-  double u, v, heading_deg, C_T, C_Tp, C_Tf, area, dt;
+  double u, v, heading_deg, C_T, C_Tp, C_Tf, area, dt, C_L, inertia, t_T;
 };
 std::vector<Row> read_rows(const std::string& path) {
   std::ifstream in(path);
@@ -50,7 +50,7 @@ std::vector<Row> read_rows(const std::string& path) {
     std::string cell;
     while (std::getline(ss, cell, ',')) v.push_back(std::stod(cell));
     rows.push_back({v[15], v[5], v[7], v[16], v[12], static_cast<int>(v[14]), v[3], v[4], v[6], v[8], v[9],
-                    v[10], v[19], v[21]});
+                    v[10], v[19], v[21], v[11], v[27], v[0]});
   }
   return rows;
 }
@@ -103,6 +103,25 @@ TEST(SwimmerSimulate, CoarseHalfTailBeatTurnsClockwise) {
   }
   EXPECT_GT(momentum, 0.0);
   EXPECT_NEAR(impulse, momentum, 0.01 * std::abs(momentum) + 1e-5);
+  // C_L and C_M likewise (Eqs. 2a across the heading, 2b): the lateral impulse is 2 ∫A du_C·r̂
+  // and ∫C_M dt = 2 Δ(I_C ω) in units of ½ρL⁴/T, I_C the grid's (inertia_grid_L4).
+  double lateral = 0, lateral_impulse = 0, moment_impulse = 0, max_spin = 0, max_gap = 0;
+  for (size_t k = 1; k < rows.size(); ++k) {
+    const double th = rows[k].heading_deg * std::numbers::pi / 180.0;
+    lateral += 2.0 * rows[k].area *
+               ((rows[k].u - rows[k - 1].u) * std::sin(th) - (rows[k].v - rows[k - 1].v) * std::cos(th));
+    lateral_impulse += rows[k].C_L * rows[k].dt;
+    moment_impulse += rows[k].C_M * rows[k].dt;
+    const double spin = 2.0 * rows[k].inertia * rows[k].omega;
+    max_spin = std::max(max_spin, std::abs(spin));
+    max_gap = std::max(max_gap, std::abs(moment_impulse - spin));
+  }
+  EXPECT_NEAR(lateral_impulse, lateral, 0.01 * std::abs(lateral) + 1e-5);
+  EXPECT_GT(max_spin, 0.0);
+  EXPECT_LT(max_gap, 0.01 * max_spin);
+  // The paper (Sec. III.B): the lateral force is positive (to the fish's right) through the
+  // burst; it is the centripetal force of the clockwise turn.
+  EXPECT_GT(a.C_L_burst, 0.0);
   EXPECT_GT(v_burst_end, 1.5 * v0) << "the burst accelerates";
   EXPECT_LT(v_end, 0.8 * v_max) << "the coast decelerates";
   // Outputs the rest of the pipeline reads.

@@ -56,9 +56,16 @@ class FishBody final : public solver::Body {
   // Current pose (c.m. in metres, heading of the c.m. frame in rad) and rigid velocities.
   Pose pose() const { return {now_.cm_m, now_.heading_rad}; }
   Vec2 velocity_m_per_s() const { return now_.velocity_m_per_s; }
-  // The c.m. velocity and time at the start of the step in progress (or just completed).
+  // The c.m. velocity, rigid angular momentum I_C ω (per unit density, I_C the grid's polar
+  // moment the coupling divides by) and time at the start of the step in progress (or just
+  // completed), and the same angular momentum now.
   Vec2 step_start_velocity_m_per_s() const { return committed_.velocity_m_per_s; }
+  double step_start_angular_momentum_m4_per_s() const {
+    return committed_.inertia_m4 * committed_.angular_velocity_rad_per_s;
+  }
   double step_start_time_s() const { return committed_.time_s; }
+  double angular_momentum_m4_per_s() const { return now_.inertia_m4 * now_.angular_velocity_rad_per_s; }
+  double grid_inertia_m4() const { return now_.inertia_m4; }
   double angular_velocity_rad_per_s() const { return now_.angular_velocity_rad_per_s; }
   double time_s() const { return now_.time_s; }
   const BodyState& body_state() const { return state_; }
@@ -75,6 +82,7 @@ class FishBody final : public solver::Body {
     double heading_rad = 0.0;
     Vec2 velocity_m_per_s{0.0, 0.0};
     double angular_velocity_rad_per_s = 0.0;
+    double inertia_m4 = 0.0;  // I_C / ρ: the grid's polar moment at the last coupling
   };
   void update_geometry();
 
@@ -104,9 +112,12 @@ struct StepRecord {
   double C_T = 0.0, C_Tp = 0.0, C_Tf = 0.0, C_L = 0.0, C_M = 0.0, C_P = 0.0;
   double C_Tp_thrust = 0.0;  // max(C_Tp, 0): the propulsive part in the Froude efficiency
   double C_T_penalization = 0.0;
-  // Thrust and friction straight from the surface tractions (C_T, C_Tf come from the body's
-  // momentum instead; docs/swimmer.md, "Coefficients").
-  double C_T_surface = 0.0, C_Tf_surface = 0.0;
+  // Thrust, friction, lateral force and moment straight from the surface tractions (C_T, C_Tf,
+  // C_L and C_M come from the body's momentum instead; docs/swimmer.md, "Coefficients").
+  double C_T_surface = 0.0, C_Tf_surface = 0.0, C_L_surface = 0.0, C_M_surface = 0.0;
+  // Power the penalization gives the fluid, Σ f·u_s over the body's faces (diagnostic), and
+  // the grid's I_C/(ρL⁴) that C_M uses (inertia_L4 is the continuum one).
+  double C_P_penalization = 0.0, inertia_grid_L4 = 0.0;
   double a2 = 0.0, area_L2 = 0.0, inertia_L4 = 0.0;
 };
 
