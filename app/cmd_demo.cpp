@@ -47,6 +47,7 @@ void register_demo(CLI::App& app) {
       swimmer::SimulateOptions so;
       so.cells_per_length = a->cells_per_length;
       so.cycles = 1;
+      so.periodic_tolerance = 0.0;  // one cycle from rest is the demo's "experiment"
       so.stop = &interrupted;
       ProgressLine line("demo: simulate " + c.name);
       so.progress = [&](const swimmer::SimulateOptions::Progress& p) {

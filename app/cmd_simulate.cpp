@@ -28,6 +28,10 @@ void register_simulate(CLI::App& app) {
       ->check(CLI::Range(16, 4096));
   cmd->add_option("--cycles", args->o.cycles, "Burst-and-coast cycles (or cruising periods) to simulate; the last one is reported (default: the case's value, else 3)")
       ->check(CLI::Range(1, 10000));
+  cmd->add_option("--periodic-tolerance", args->o.periodic_tolerance,
+                  "Stop at the periodic state: once the cycle-averaged speed changed by less than this fraction over each of the "
+                  "last two cycles (--cycles is then the most that are run; 0: run exactly --cycles; default: the case's value)")
+      ->check(CLI::Range(0.0, 0.49));
   cmd->add_option("--domain-L", args->o.domain_length_L, "Window width in body lengths L, height is half of it (default: the case's domain_L, else 4)")
       ->check(CLI::Range(2.0, 100.0));
   cmd->add_option("--reynolds", args->reynolds, "Override Re = L^2 rho / (mu T) (dimensionless; default: from the case)")
@@ -72,9 +76,10 @@ void register_simulate(CLI::App& app) {
       return;
     }
     const auto& a = r.last_cycle;
-    std::printf("%s: Re %.4g, %d cells/L, %d cycles%s; last cycle: U_a %.4f L/T, turning %.2f deg, C_P %.4g, Fr %.3f; "
+    std::printf("%s: Re %.4g, %d cells/L, %d cycles%s%s; last cycle: U_a %.4f L/T, turning %.2f deg, C_P %.4g, Fr %.3f; "
                 "wrote %s/result.json\n",
-                c.name.c_str(), r.reynolds, r.cells_per_length, r.cycles, r.resumed ? " (resumed)" : "",
+                c.name.c_str(), r.reynolds, r.cells_per_length, r.cycles, r.periodic ? " (periodic state reached)" : "",
+                r.resumed ? " (resumed)" : "",
                 a.U_a_L_per_T, a.turning_deg, a.C_P, a.froude_efficiency, args->output.c_str());
   });
 }

@@ -289,6 +289,7 @@ std::string run_pipeline(const RunOptions& o) {
     swimmer::SimulateOptions so;
     so.cells_per_length = o.cells_per_length;
     so.cycles = 1;
+    so.periodic_tolerance = 0.0;  // the bout itself, from its tracked start
     so.domain_length_L = o.domain_length_L;
     so.initial_speed_L_per_s = s0.velocity_m_s.norm() / c.length_m;
     so.initial_heading_deg = s0.heading_rad * 180.0 / std::numbers::pi;

@@ -213,6 +213,9 @@ Case case_from_json(const json& j, const std::string& source) {
     c.simulation.cycles = static_cast<int>(s.non_negative("cycles", 0));
     c.simulation.domain_L = s.non_negative("domain_L", 0);
     c.simulation.reynolds = s.non_negative("reynolds", 0);
+    c.simulation.periodic_tolerance = s.non_negative("periodic_tolerance", 0);
+    if (c.simulation.periodic_tolerance >= 0.5)
+      s.fail("periodic_tolerance", "must be a fraction below 0.5 (got " + Reader::fmt(c.simulation.periodic_tolerance) + ")");
   }
   if (r.has("provenance")) c.provenance = j.at("provenance");
   for (const auto& [key, value] : j.items())
@@ -237,6 +240,8 @@ json case_to_json(const Case& c) {
              {{"cells_per_length", c.simulation.cells_per_length}, {"cycles", c.simulation.cycles},
               {"domain_L", c.simulation.domain_L}, {"reynolds", c.simulation.reynolds}}},
             {"provenance", c.provenance}};
+  // Written only when set, so that cases without it read and write back unchanged.
+  if (c.simulation.periodic_tolerance > 0) j["simulation"]["periodic_tolerance"] = c.simulation.periodic_tolerance;
   for (const auto& [key, value] : c.extra.items()) j[key] = value;
   return j;
 }

@@ -29,8 +29,9 @@ const char* kColumns =
     "C_L_surface,C_M_surface,C_P_penalization,inertia_grid_L4";
 
 struct Setup {
-  int cells = 0, cycles = 0;
-  double domain_L = 0, reynolds = 0, cycle_T = 0, end_T = 0, report_T = 0;
+  int cells = 0, cycles = 0, max_cycles = 0;
+  double domain_L = 0, reynolds = 0, cycle_T = 0, onset_T = 0, end_T = 0, report_T = 0;
+  double periodic_tolerance = 0;
   std::string fingerprint;
 };
 
@@ -168,7 +169,12 @@ SimulateResult simulate(const Case& c, const std::string& case_path, const Simul
   s.domain_L = o.domain_length_L > 0 ? o.domain_length_L : (c.simulation.domain_L > 0 ? c.simulation.domain_L : 4.0);
   s.reynolds = c.reynolds();
   s.cycle_T = c.kinematics.burst_envelope.cycle_T();
-  s.end_T = c.kinematics.burst_envelope.onset_T + s.cycles * s.cycle_T;
+  s.max_cycles = s.cycles;
+  s.periodic_tolerance = o.periodic_tolerance >= 0 ? o.periodic_tolerance : c.simulation.periodic_tolerance;
+  if (!(s.periodic_tolerance < 0.5))
+    throw std::runtime_error(case_path + ": the periodic tolerance must be a fraction below 0.5");
+  s.onset_T = c.kinematics.burst_envelope.onset_T;
+  s.end_T = s.onset_T + s.cycles * s.cycle_T;
   s.report_T = s.end_T - s.cycle_T;
   if (s.cells < 16 || s.cells > 4096) throw std::runtime_error(case_path + ": cells per length must lie in 16..4096");
   if (s.domain_L < 2.0) throw std::runtime_error(case_path + ": the domain must be at least 2 L long");
@@ -180,6 +186,7 @@ SimulateResult simulate(const Case& c, const std::string& case_path, const Simul
     fp["koi_simulate"] = {s.cells, s.domain_L, o.initial_speed_L_per_s, o.initial_heading_deg, o.cfl,
                           o.initial_cm_L.x(), o.initial_cm_L.y()};
     fp.erase("provenance");
+    fp["simulation"].erase("periodic_tolerance");  // when to stop, like --cycles: not the physics
     s.fingerprint = std::to_string(std::hash<std::string>{}(fp.dump()));
   }
   fs::create_directories(dir);
@@ -327,6 +334,27 @@ SimulateResult simulate(const Case& c, const std::string& case_path, const Simul
     std::snprintf(m, sizeof m, " (t/T = %.4g)", last_ckpt_T);
     return "; last checkpoint kept in " + ckpt_bin + m;
   };
+  // The periodic state: when U_a changed by less than the tolerance over each of the last two
+  // cycles, the cycle that just ended becomes the last one (checked once per cycle, right after
+  // its end; also on resuming a run that had already reached it).
+  auto check_periodic = [&](double t_T) {
+    if (!(s.periodic_tolerance > 0)) return;
+    const int done = static_cast<int>(std::floor((t_T - s.onset_T) / s.cycle_T + 1e-9));
+    if (done < 3 || done >= s.cycles || t_T - (s.onset_T + done * s.cycle_T) > 0.5 * s.cycle_T) return;
+    double U[3];
+    for (int k = 0; k < 3; ++k) {
+      const double t0 = s.onset_T + (done - 3 + k) * s.cycle_T;
+      U[k] = cycle_averages(rec, t0, t0 + s.cycle_T).U_a_L_per_T;
+    }
+    const double tol = s.periodic_tolerance;
+    if (std::abs(U[2] - U[1]) < tol * std::abs(U[2]) && std::abs(U[1] - U[0]) < tol * std::abs(U[1])) {
+      s.cycles = done;
+      s.end_T = s.onset_T + done * s.cycle_T;
+      s.report_T = s.end_T - s.cycle_T;
+      res.periodic = true;
+    }
+  };
+  if (res.resumed) check_periodic(res.resumed_from_T);
   const long steps0 = sim.step_count();
   const auto loop0 = std::chrono::steady_clock::now();
   auto last_progress = loop0;
@@ -362,13 +390,22 @@ SimulateResult simulate(const Case& c, const std::string& case_path, const Simul
     rec.push_back(r);
     const double t_T = r.t_T;
     if (t_T >= next_mid_T - 1e-9) add_midline(), next_mid_T += o.midline_every_T;
-    while (next_snapshot < o.snapshot_phases_T.size() &&
-           t_T >= s.report_T + o.snapshot_phases_T[next_snapshot] - 1e-9) {
-      char name[64];
-      std::snprintf(name, sizeof name, "vorticity_phase_%.3f", o.snapshot_phases_T[next_snapshot]);
-      const auto base = (fs::path(dir) / "snapshots" / name).string();
-      solver::write_vorticity_png(sim, base + ".png", 20.0 / T);
-      solver::write_vtk(sim, base + ".vtk");
+    check_periodic(t_T);
+    // Snapshots at the phases of each cycle that may be reported (the last, or with a periodic
+    // tolerance every one from the third on), so the files left are those of the reported cycle.
+    const size_t phases = o.snapshot_phases_T.size();
+    const size_t first_written = static_cast<size_t>(s.periodic_tolerance > 0 ? std::min(2, s.cycles - 1) : s.cycles - 1);
+    while (phases > 0 && next_snapshot < phases * s.cycles) {
+      const size_t cycle = next_snapshot / phases;
+      const double phase = o.snapshot_phases_T[next_snapshot % phases];
+      if (t_T < s.onset_T + cycle * s.cycle_T + phase - 1e-9) break;
+      if (cycle >= first_written) {
+        char name[64];
+        std::snprintf(name, sizeof name, "vorticity_phase_%.3f", phase);
+        const auto base = (fs::path(dir) / "snapshots" / name).string();
+        solver::write_vorticity_png(sim, base + ".png", 20.0 / T);
+        solver::write_vtk(sim, base + ".vtk");
+      }
       ++next_snapshot;
     }
     const auto now = std::chrono::steady_clock::now();
@@ -388,14 +425,18 @@ SimulateResult simulate(const Case& c, const std::string& case_path, const Simul
     }
   }
   res.finished = true;
+  res.cycles = s.cycles;
   res.steps = sim.step_count();
   checkpoint();
   res.last_cycle = cycle_averages(rec, s.report_T, s.end_T);
   json cycles = json::array();
   for (int k = 0; k < s.cycles; ++k) {
-    const double t0 = c.kinematics.burst_envelope.onset_T + k * s.cycle_T;
+    const double t0 = s.onset_T + k * s.cycle_T;
     cycles.push_back(averages_json(cycle_averages(rec, t0, t0 + s.cycle_T)));
   }
+  json periodic = nullptr;
+  if (s.periodic_tolerance > 0)
+    periodic = {{"tolerance", s.periodic_tolerance}, {"max_cycles", s.max_cycles}, {"reached", res.periodic}};
   json out = {{"format", "koi.simulate-result/1"},
               {"case", case_path},
               {"name", c.name},
@@ -404,6 +445,7 @@ SimulateResult simulate(const Case& c, const std::string& case_path, const Simul
               {"grid", {cfg.nx, cfg.ny}},
               {"domain_L", {cfg.nx * cfg.h_m / L, cfg.ny * cfg.h_m / L}},
               {"cycles", s.cycles},
+              {"periodic_state", periodic},
               {"cycle_T", s.cycle_T},
               {"reported_cycle", {{"t0_T", s.report_T}, {"t1_T", s.end_T}}},
               {"initial_speed_L_per_s", o.initial_speed_L_per_s},

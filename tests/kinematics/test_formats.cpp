@@ -39,9 +39,11 @@ TEST(CaseFormat, RoundTrip) {
   Case c = read_case(case_path("ht"));
   c.kinematics.bend.quadratic_L = 0.03;
   c.extra["fit"] = {{"rms_residual_L", 0.001}};
+  c.simulation.periodic_tolerance = 0.01;
   write_case(c, tmp.file("c.json"));
   Case d = read_case(tmp.file("c.json"));
   EXPECT_EQ(case_to_json(c), case_to_json(d));
+  EXPECT_DOUBLE_EQ(d.simulation.periodic_tolerance, 0.01);
   EXPECT_EQ(case_to_json(d)["format"], "koi.fit/1");
 }
 
@@ -90,7 +92,9 @@ INSTANTIATE_TEST_SUITE_P(
                       BadCase{"/format", "koi.case/9", "format is \"koi.case/9\""},
                       BadCase{"/kinematics/burst_envelope/ramp_T", 1.0, "ramp_T must be at most half"},
                       BadCase{"/fluid/viscosity_Pa_s", 0.0, "fluid.viscosity_Pa_s must be > 0"},
-                      BadCase{"/kinematics", nullptr, "kinematics is missing"}));
+                      BadCase{"/kinematics", nullptr, "kinematics is missing"},
+                      BadCase{"/simulation/periodic_tolerance", 0.5, "simulation.periodic_tolerance must be a fraction below 0.5"},
+                      BadCase{"/simulation/periodic_tolerance", -0.01, "simulation.periodic_tolerance must be >= 0"}));
 
 TEST(CaseFormat, MalformedJsonAndMissingFile) {
   TempDir tmp;

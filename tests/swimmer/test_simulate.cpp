@@ -181,6 +181,50 @@ TEST(SwimmerSimulate, ResumeReproducesTheUninterruptedRun) {
   fs::remove_all(a), fs::remove_all(b);
 }
 
+// With a periodic tolerance the run stops after the first cycle at which U_a has changed by
+// less than the tolerance over each of the last two cycles, reports that cycle, and leaves the
+// snapshots of that cycle. Short one-T cycles on a coarse grid at Re = 500 (where the speed
+// settles within about ten cycles; at the paper's Re it takes longer) keep it fast.
+TEST(SwimmerSimulate, StopsAtThePeriodicState) {
+  Case c = load("ht.json");
+  c.kinematics.burst_envelope.coast_T = 0.25;
+  c.simulation.reynolds = 500.0;
+  SimulateOptions o;
+  o.cells_per_length = 40;
+  o.cycles = 16;
+  o.periodic_tolerance = 0.03;
+  o.domain_length_L = 3.0;
+  o.threads = 1;
+  o.snapshot_phases_T = {0.0, 0.5};
+  const std::string dir = temp_dir("periodic");
+  const SimulateResult r = simulate(c, "ht.json", o, dir);
+  ASSERT_TRUE(r.finished);
+  ASSERT_TRUE(r.periodic) << "not periodic within " << o.cycles << " cycles";
+  EXPECT_LT(r.cycles, o.cycles);
+  const auto j = nlohmann::json::parse(slurp(dir + "/result.json"));
+  EXPECT_EQ(j["cycles"].get<int>(), r.cycles);
+  EXPECT_TRUE(j["periodic_state"]["reached"].get<bool>());
+  const auto& cycles = j["all_cycles"];
+  ASSERT_EQ(static_cast<int>(cycles.size()), r.cycles);
+  std::vector<double> U;
+  for (const auto& a : cycles) U.push_back(a["U_a_L_per_T"].get<double>());
+  auto settled = [&](size_t k) {  // the criterion after cycle k (1-based)
+    return std::abs(U[k - 1] - U[k - 2]) < 0.03 * U[k - 1] && std::abs(U[k - 2] - U[k - 3]) < 0.03 * U[k - 2];
+  };
+  EXPECT_TRUE(settled(U.size()));
+  for (size_t k = 3; k < U.size(); ++k) EXPECT_FALSE(settled(k)) << "settled already after cycle " << k;
+  EXPECT_GT(U.back(), 1.1 * U.front()) << "the state reported is not the first cycle's";
+  EXPECT_NEAR(j["last_cycle"]["U_a_L_per_T"].get<double>(), U.back(), 1e-12);
+  EXPECT_NEAR(j["reported_cycle"]["t1_T"].get<double>(), r.cycles * 1.0, 1e-9);
+  for (const char* f : {"snapshots/vorticity_phase_0.000.png", "snapshots/vorticity_phase_0.500.vtk"})
+    EXPECT_TRUE(fs::exists(fs::path(dir) / f)) << f;
+  // Running the same command again finds the run finished at the same cycle.
+  const SimulateResult again = simulate(c, "ht.json", o, dir);
+  EXPECT_TRUE(again.resumed);
+  EXPECT_EQ(again.cycles, r.cycles);
+  fs::remove_all(dir);
+}
+
 TEST(SwimmerSimulate, ImpossibleParametersAreRefused) {
   Case c = load("ht.json");
   auto message = [](const auto& f) {

@@ -28,6 +28,9 @@ struct SimulationSettings {
   int cycles = 0;             // burst-and-coast cycles to simulate (0: solver default)
   double domain_L = 0.0;      // domain width in L (0: solver default)
   double reynolds = 0.0;      // if > 0 overrides Re = L²ρ/(μT)
+  // > 0: stop once the cycle-averaged speed has changed by less than this fraction over each of
+  // the last two cycles (the periodic state); `cycles` is then the most that are run.
+  double periodic_tolerance = 0.0;
 };
 
 // "koi.case/1": one swimmer. A fit ("koi.fit/1") is a case plus a "fit" object; read_case

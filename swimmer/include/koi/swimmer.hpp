@@ -147,7 +147,10 @@ CycleAverages cycle_averages(const std::vector<StepRecord>& records, double t0_T
 // `koi simulate`.
 struct SimulateOptions {
   int cells_per_length = 0;       // 0: the case's value, else kDefaultCellsPerLength
-  int cycles = 0;                 // 0: the case's value, else 3
+  int cycles = 0;                 // 0: the case's value, else 3 (with periodic_tolerance: the most)
+  // Stop at the periodic state: once the cycle-averaged speed U_a has changed by less than this
+  // fraction over each of the last two cycles. < 0: the case's value; 0: run exactly `cycles`.
+  double periodic_tolerance = -1.0;
   double domain_length_L = 0.0;   // window width; 0: the case's domain_L, else 4 (height = half)
   Vec2 initial_cm_L{0.0, 0.0};     // world position of the c.m. at t = 0, body lengths
   double initial_speed_L_per_s = 0.0;
@@ -170,8 +173,9 @@ struct SimulateResult {
   bool finished = false;      // false: stopped by the user (resumable)
   bool resumed = false;
   double resumed_from_T = 0.0;
-  int cells_per_length = 0, cycles = 0;
+  int cells_per_length = 0, cycles = 0;  // cycles run (the last one reported)
   double reynolds = 0.0, cycle_T = 0.0;
+  bool periodic = false;                 // stopped because the periodic state was reached
   long steps = 0;
   double wall_s = 0.0;
   CycleAverages last_cycle;
