@@ -337,9 +337,12 @@ SimulateResult simulate(const Case& c, const std::string& case_path, const Simul
   // The periodic state: when U_a changed by less than the tolerance over each of the last two
   // cycles, the cycle that just ended becomes the last one (checked once per cycle, right after
   // its end; also on resuming a run that had already reached it).
+  int checked_cycles = 0;
   auto check_periodic = [&](double t_T) {
     if (!(s.periodic_tolerance > 0)) return;
     const int done = static_cast<int>(std::floor((t_T - s.onset_T) / s.cycle_T + 1e-9));
+    if (done <= checked_cycles) return;
+    checked_cycles = done;
     if (done < 3 || done >= s.cycles || t_T - (s.onset_T + done * s.cycle_T) > 0.5 * s.cycle_T) return;
     double U[3];
     for (int k = 0; k < 3; ++k) {
