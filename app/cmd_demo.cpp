@@ -48,6 +48,7 @@ void register_demo(CLI::App& app) {
       so.cells_per_length = a->cells_per_length;
       so.cycles = 1;
       so.periodic_tolerance = 0.0;  // one cycle from rest is the demo's "experiment"
+      so.domain_length_L = 4.0, so.domain_height_L = 2.0;  // it hardly turns in one cycle
       so.stop = &interrupted;
       ProgressLine line("demo: simulate " + c.name);
       so.progress = [&](const swimmer::SimulateOptions::Progress& p) {

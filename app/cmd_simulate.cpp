@@ -32,8 +32,10 @@ void register_simulate(CLI::App& app) {
                   "Stop at the periodic state: once the cycle-averaged speed changed by less than this fraction over each of the "
                   "last two cycles (--cycles is then the most that are run; 0: run exactly --cycles; default: the case's value)")
       ->check(CLI::Range(0.0, 0.49));
-  cmd->add_option("--domain-L", args->o.domain_length_L, "Window width in body lengths L, height is half of it (default: the case's domain_L, else 4)")
+  cmd->add_option("--domain-L", args->o.domain_length_L, "Window length in body lengths L, along the initial swimming direction's nearer grid axis (default: the case's domain_L, else 4)")
       ->check(CLI::Range(2.0, 100.0));
+  cmd->add_option("--domain-height-L", args->o.domain_height_L, "Window height across it, body lengths L (default: the case's aspect ratio, else half the length); a fish that turns over many cycles needs a square window")
+      ->check(CLI::Range(1.0, 100.0));
   cmd->add_option("--reynolds", args->reynolds, "Override Re = L^2 rho / (mu T) (dimensionless; default: from the case)")
       ->check(CLI::PositiveNumber);
   cmd->add_option("--initial-speed-L-per-s", args->o.initial_speed_L_per_s, "Initial c.m. speed along the initial heading, body lengths per second")

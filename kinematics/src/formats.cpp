@@ -212,6 +212,7 @@ Case case_from_json(const json& j, const std::string& source) {
     c.simulation.cells_per_length = static_cast<int>(s.non_negative("cells_per_length", 0));
     c.simulation.cycles = static_cast<int>(s.non_negative("cycles", 0));
     c.simulation.domain_L = s.non_negative("domain_L", 0);
+    c.simulation.domain_height_L = s.non_negative("domain_height_L", 0);
     c.simulation.reynolds = s.non_negative("reynolds", 0);
     c.simulation.periodic_tolerance = s.non_negative("periodic_tolerance", 0);
     if (c.simulation.periodic_tolerance >= 0.5)
@@ -240,8 +241,9 @@ json case_to_json(const Case& c) {
              {{"cells_per_length", c.simulation.cells_per_length}, {"cycles", c.simulation.cycles},
               {"domain_L", c.simulation.domain_L}, {"reynolds", c.simulation.reynolds}}},
             {"provenance", c.provenance}};
-  // Written only when set, so that cases without it read and write back unchanged.
+  // Written only when set, so that cases without them read and write back unchanged.
   if (c.simulation.periodic_tolerance > 0) j["simulation"]["periodic_tolerance"] = c.simulation.periodic_tolerance;
+  if (c.simulation.domain_height_L > 0) j["simulation"]["domain_height_L"] = c.simulation.domain_height_L;
   for (const auto& [key, value] : c.extra.items()) j[key] = value;
   return j;
 }

@@ -2,11 +2,13 @@
 // the outputs of docs/swimmer.md. Everything written is atomic; a checkpoint is the solver's
 // binary state plus the records so far (timeseries.csv, midlines.json) and checkpoint.json,
 // which is written last and names the time they all agree on.
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <limits>
 #include <numbers>
 #include <sstream>
 #include <stdexcept>
@@ -30,7 +32,7 @@ const char* kColumns =
 
 struct Setup {
   int cells = 0, cycles = 0, max_cycles = 0;
-  double domain_L = 0, reynolds = 0, cycle_T = 0, onset_T = 0, end_T = 0, report_T = 0;
+  double domain_L = 0, domain_h_L = 0, reynolds = 0, cycle_T = 0, onset_T = 0, end_T = 0, report_T = 0;
   double periodic_tolerance = 0;
   std::string fingerprint;
 };
@@ -48,6 +50,25 @@ double heading_at(const std::vector<StepRecord>& rec, double t_T, double fallbac
     h = r.heading_rad;
   }
   return h;
+}
+
+// The least distance, along the swimming direction, from the snout to the window's edge ahead
+// and from the tail tip to the edge behind, in L.
+constexpr double kMinClearance_L = 0.6;
+double clearance_along_heading_L(const FishBody& fish, const Vec2& lo, const Vec2& hi) {
+  const double L = fish.options().length_m, th = fish.pose().heading_rad;
+  const Vec2 c = fish.pose().cm, e(std::cos(th), std::sin(th));
+  double ahead = 0.0, behind = 0.0;  // snout and tail tip along ±ê from the c.m., L
+  for (const Vec2& p : fish.body_state().cm_frame_L) ahead = std::max(ahead, p.x()), behind = std::max(behind, -p.x());
+  auto to_edge = [&](const Vec2& d) {
+    double t = std::numeric_limits<double>::infinity();
+    for (int k = 0; k < 2; ++k) {
+      if (d[k] > 1e-12) t = std::min(t, (hi[k] - c[k]) / d[k]);
+      if (d[k] < -1e-12) t = std::min(t, (lo[k] - c[k]) / d[k]);
+    }
+    return t / L;
+  };
+  return std::min(to_edge(e) - ahead, to_edge(-e) - behind);
 }
 
 std::string timeseries_csv(const std::vector<StepRecord>& rec, const Setup& s, double heading0) {
@@ -167,6 +188,12 @@ SimulateResult simulate(const Case& c, const std::string& case_path, const Simul
                                                                          : kDefaultCellsPerLength);
   s.cycles = o.cycles > 0 ? o.cycles : (c.simulation.cycles > 0 ? c.simulation.cycles : 3);
   s.domain_L = o.domain_length_L > 0 ? o.domain_length_L : (c.simulation.domain_L > 0 ? c.simulation.domain_L : 4.0);
+  {
+    // The height: given, else the case's aspect ratio at the length used (default 2:1).
+    const double case_L = c.simulation.domain_L > 0 ? c.simulation.domain_L : 4.0;
+    const double case_h = c.simulation.domain_height_L > 0 ? c.simulation.domain_height_L : 0.5 * case_L;
+    s.domain_h_L = o.domain_height_L > 0 ? o.domain_height_L : s.domain_L * case_h / case_L;
+  }
   s.reynolds = c.reynolds();
   s.cycle_T = c.kinematics.burst_envelope.cycle_T();
   s.max_cycles = s.cycles;
@@ -178,6 +205,8 @@ SimulateResult simulate(const Case& c, const std::string& case_path, const Simul
   s.report_T = s.end_T - s.cycle_T;
   if (s.cells < 16 || s.cells > 4096) throw std::runtime_error(case_path + ": cells per length must lie in 16..4096");
   if (s.domain_L < 2.0) throw std::runtime_error(case_path + ": the domain must be at least 2 L long");
+  if (s.domain_h_L < 1.0 || s.domain_h_L > s.domain_L)
+    throw std::runtime_error(case_path + ": the domain height must lie between 1 L and the domain length");
   if (!(o.cfl > 0 && o.cfl <= 1.0)) throw std::runtime_error(case_path + ": CFL number must lie in (0, 1]");
   if (!std::isfinite(o.initial_speed_L_per_s) || std::abs(o.initial_speed_L_per_s * T) > 5.0)
     throw std::runtime_error(case_path + ": initial speed must be finite and below 5 L/T");
@@ -187,6 +216,9 @@ SimulateResult simulate(const Case& c, const std::string& case_path, const Simul
                           o.initial_cm_L.x(), o.initial_cm_L.y()};
     fp.erase("provenance");
     fp["simulation"].erase("periodic_tolerance");  // when to stop, like --cycles: not the physics
+    fp["simulation"].erase("domain_height_L");
+    // Appended only when not the old fixed aspect ratio, so earlier run folders still resume.
+    if (s.domain_h_L != 0.5 * s.domain_L) fp["koi_simulate"].push_back(s.domain_h_L);
     s.fingerprint = std::to_string(std::hash<std::string>{}(fp.dump()));
   }
   fs::create_directories(dir);
@@ -196,11 +228,14 @@ SimulateResult simulate(const Case& c, const std::string& case_path, const Simul
   const std::string ts_path = (fs::path(dir) / "timeseries.csv").string();
   const std::string mid_path = (fs::path(dir) / "midlines.json").string();
 
-  // The window: domain_L × domain_L/2 around the c.m., following it by whole cells.
+  // The window: domain_L along the initial swimming direction's nearer grid axis, domain_h_L
+  // across it, centred on the c.m. and following it by whole cells.
   solver::SolverConfig cfg;
   cfg.h_m = L / s.cells;
-  cfg.nx = 2 * static_cast<int>(std::lround(0.5 * s.domain_L * s.cells));
-  cfg.ny = 2 * static_cast<int>(std::lround(0.25 * s.domain_L * s.cells));
+  const double heading0_rad = o.initial_heading_deg * std::numbers::pi / 180.0;
+  const bool along_y = std::abs(std::sin(heading0_rad)) > std::abs(std::cos(heading0_rad));
+  cfg.nx = 2 * static_cast<int>(std::lround(0.5 * (along_y ? s.domain_h_L : s.domain_L) * s.cells));
+  cfg.ny = 2 * static_cast<int>(std::lround(0.5 * (along_y ? s.domain_L : s.domain_h_L) * s.cells));
   cfg.density_kg_m3 = rho;
   cfg.kinematic_viscosity_m2_s = L * L / (s.reynolds * T);
   cfg.cfl = o.cfl;
@@ -388,6 +423,20 @@ SimulateResult simulate(const Case& c, const std::string& case_path, const Simul
                     "the body left the computational window at t/T = %.4f (window %.2f x %.2f L); "
                     "use a larger domain_L",
                     r.t_T, cfg.nx * cfg.h_m / L, cfg.ny * cfg.h_m / L);
+      throw std::runtime_error(case_path + ": " + m + kept());
+    }
+    // A turning fish in an oblong window ends up heading for a near edge, where the outflow
+    // condition sits in front of the snout or on its own wake: an HT run at 256 cells/L in the
+    // 4 L × 2 L window sped up to twice its speed once the heading passed ≈ 70°
+    // (docs/swimmer.md). Stop before that.
+    const double clear_L = clearance_along_heading_L(fish, lo, hi);
+    if (clear_L < kMinClearance_L) {
+      char m[300];
+      std::snprintf(m, sizeof m,
+                    "the fish turned towards the window's edge at t/T = %.4f (heading %.1f deg, %.2f L clear "
+                    "ahead of the snout or behind the tail, window %.2f x %.2f L); use a longer window "
+                    "(--domain-L) or, for a turning fish, a square one (--domain-height-L equal to --domain-L)",
+                    r.t_T, r.heading_rad * kDeg, clear_L, cfg.nx * cfg.h_m / L, cfg.ny * cfg.h_m / L);
       throw std::runtime_error(case_path + ": " + m + kept());
     }
     rec.push_back(r);

@@ -65,6 +65,7 @@ TEST(SwimmerSimulate, CoarseHalfTailBeatTurnsClockwise) {
   SimulateOptions o;
   o.cells_per_length = 64;
   o.cycles = 2;
+  o.domain_height_L = 2.0;
   o.threads = 1;
   o.snapshot_phases_T = {0.3};
   const std::string dir = temp_dir("ht");
@@ -145,6 +146,7 @@ TEST(SwimmerSimulate, ResumeReproducesTheUninterruptedRun) {
   o.cells_per_length = 40;
   o.cycles = 1;
   o.domain_length_L = 2.5;
+  o.domain_height_L = 1.25;
   o.threads = 1;
   o.checkpoint_every_T = 0.1;
   o.snapshot_phases_T = {};
@@ -194,6 +196,7 @@ TEST(SwimmerSimulate, StopsAtThePeriodicState) {
   o.cycles = 16;
   o.periodic_tolerance = 0.03;
   o.domain_length_L = 3.0;
+  o.domain_height_L = 1.5;
   o.threads = 1;
   o.snapshot_phases_T = {0.0, 0.5};
   const std::string dir = temp_dir("periodic");
@@ -248,14 +251,16 @@ TEST(SwimmerSimulate, ImpossibleParametersAreRefused) {
   EXPECT_NE(message([&] { simulate(c, "ht.json", o, temp_dir("cells")); }).find("cells per length"), std::string::npos);
 }
 
-// A window too small for the body (here: 2 L × 1 L with the fish pointing along y) is reported
-// as the body leaving the domain, not as a silent wrong answer.
+// A window too small for the body (here 2.5 L × 1 L with the fish pointing diagonally, its tail
+// 0.4 L off the centre line) is reported as the body leaving the domain, not as a silent wrong
+// answer.
 TEST(SwimmerSimulate, BodyLeavingTheWindowIsAnError) {
   const Case c = load("ht.json");
   SimulateOptions o;
+  o.initial_heading_deg = 45.0;
   o.cells_per_length = 32;
-  o.domain_length_L = 2.0;
-  o.initial_heading_deg = 90.0;
+  o.domain_length_L = 2.5;
+  o.domain_height_L = 1.0;
   o.threads = 1;
   const std::string dir = temp_dir("leave");
   try {
@@ -263,6 +268,40 @@ TEST(SwimmerSimulate, BodyLeavingTheWindowIsAnError) {
     ADD_FAILURE() << "expected an error";
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find("left the computational window"), std::string::npos) << e.what();
+  }
+  fs::remove_all(dir);
+}
+
+// The window's long side follows the initial swimming direction's nearer grid axis, and a fish
+// heading for a near edge of the window is stopped with a message saying what to change. In a
+// 3 L × 1.2 L window a fish heading 100° (10° off the y axis) has ≈ 0.9 L clear ahead and behind
+// once the window is turned, ≈ 0 if it were not; heading 40°, 0.35 L behind the tail.
+TEST(SwimmerSimulate, WindowFollowsTheHeadingAndGuardsTheClearance) {
+  const Case c = load("ht.json");
+  SimulateOptions o;
+  o.cells_per_length = 32;
+  o.cycles = 1;
+  o.domain_length_L = 3.0;
+  o.domain_height_L = 1.2;
+  o.threads = 1;
+  o.snapshot_phases_T = {};
+  const std::string dir = temp_dir("window");
+  o.initial_heading_deg = 100.0;
+  std::atomic<bool> stop{false};
+  o.stop = &stop;
+  o.progress = [&](const SimulateOptions::Progress& p) { stop = p.t_T > 0.05; };
+  EXPECT_NO_THROW(simulate(c, "ht.json", o, dir));
+  o.stop = nullptr, o.progress = {};
+  o.initial_heading_deg = 40.0;
+  o.restart = true;
+  try {
+    simulate(c, "ht.json", o, dir);
+    ADD_FAILURE() << "expected an error";
+  } catch (const std::runtime_error& e) {
+    const std::string m = e.what();
+    EXPECT_EQ(m.rfind("ht.json: the fish turned towards the window's edge", 0), 0u) << m;
+    EXPECT_NE(m.find("--domain-height-L"), std::string::npos) << m;
+    EXPECT_EQ(m.find('\n'), std::string::npos) << m;
   }
   fs::remove_all(dir);
 }

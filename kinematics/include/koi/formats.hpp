@@ -27,6 +27,7 @@ struct SimulationSettings {
   int cells_per_length = 0;   // 0: solver default
   int cycles = 0;             // burst-and-coast cycles to simulate (0: solver default)
   double domain_L = 0.0;      // domain width in L (0: solver default)
+  double domain_height_L = 0.0;  // domain height in L (0: half the width)
   double reynolds = 0.0;      // if > 0 overrides Re = L²ρ/(μT)
   // > 0: stop once the cycle-averaged speed has changed by less than this fraction over each of
   // the last two cycles (the periodic state); `cycles` is then the most that are run.

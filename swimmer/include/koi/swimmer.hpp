@@ -151,7 +151,8 @@ struct SimulateOptions {
   // Stop at the periodic state: once the cycle-averaged speed U_a has changed by less than this
   // fraction over each of the last two cycles. < 0: the case's value; 0: run exactly `cycles`.
   double periodic_tolerance = -1.0;
-  double domain_length_L = 0.0;   // window width; 0: the case's domain_L, else 4 (height = half)
+  double domain_length_L = 0.0;   // window width; 0: the case's domain_L, else 4
+  double domain_height_L = 0.0;   // window height; 0: the case's aspect ratio (default 2:1) at domain_length_L
   Vec2 initial_cm_L{0.0, 0.0};     // world position of the c.m. at t = 0, body lengths
   double initial_speed_L_per_s = 0.0;
   double initial_heading_deg = 0.0;
