@@ -4,6 +4,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <numbers>
 #include <sstream>
 
@@ -53,6 +54,16 @@ std::vector<Row> read_rows(const std::string& path) {
                     v[10], v[19], v[21], v[11], v[27], v[0]});
   }
   return rows;
+}
+
+// The one-line message of the runtime_error f throws, or "no error".
+std::string error_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const std::runtime_error& e) {
+    return e.what();
+  }
+  return "no error";
 }
 
 }  // namespace
@@ -230,25 +241,17 @@ TEST(SwimmerSimulate, StopsAtThePeriodicState) {
 
 TEST(SwimmerSimulate, ImpossibleParametersAreRefused) {
   Case c = load("ht.json");
-  auto message = [](const auto& f) {
-    try {
-      f();
-    } catch (const std::runtime_error& e) {
-      return std::string(e.what());
-    }
-    return std::string("no error");
-  };
   Case folded = c;
   folded.kinematics.A_max_L = 0.3;
   folded.kinematics.lambda_L = 0.4;
-  const std::string m = message([&] { check_case(folded, "folded.json"); });
+  const std::string m = error_of([&] { check_case(folded, "folded.json"); });
   EXPECT_EQ(m.rfind("folded.json: the body ", 0), 0u) << m;
   Case no_period = c;
   no_period.kinematics.T_s = 0.0;
-  EXPECT_NE(message([&] { check_case(no_period, "p.json"); }).find("p.json: undulation period"), std::string::npos);
+  EXPECT_NE(error_of([&] { check_case(no_period, "p.json"); }).find("p.json: undulation period"), std::string::npos);
   SimulateOptions o;
   o.cells_per_length = 8;
-  EXPECT_NE(message([&] { simulate(c, "ht.json", o, temp_dir("cells")); }).find("cells per length"), std::string::npos);
+  EXPECT_NE(error_of([&] { simulate(c, "ht.json", o, temp_dir("cells")); }).find("cells per length"), std::string::npos);
 }
 
 // A window too small for the body (here 2.5 L × 1 L with the fish pointing diagonally, its tail
@@ -263,12 +266,8 @@ TEST(SwimmerSimulate, BodyLeavingTheWindowIsAnError) {
   o.domain_height_L = 1.0;
   o.threads = 1;
   const std::string dir = temp_dir("leave");
-  try {
-    simulate(c, "ht.json", o, dir);
-    ADD_FAILURE() << "expected an error";
-  } catch (const std::runtime_error& e) {
-    EXPECT_NE(std::string(e.what()).find("left the computational window"), std::string::npos) << e.what();
-  }
+  const std::string m = error_of([&] { simulate(c, "ht.json", o, dir); });
+  EXPECT_NE(m.find("left the computational window"), std::string::npos) << m;
   fs::remove_all(dir);
 }
 
@@ -294,15 +293,10 @@ TEST(SwimmerSimulate, WindowFollowsTheHeadingAndGuardsTheClearance) {
   o.stop = nullptr, o.progress = {};
   o.initial_heading_deg = 40.0;
   o.restart = true;
-  try {
-    simulate(c, "ht.json", o, dir);
-    ADD_FAILURE() << "expected an error";
-  } catch (const std::runtime_error& e) {
-    const std::string m = e.what();
-    EXPECT_EQ(m.rfind("ht.json: the fish turned towards the window's edge", 0), 0u) << m;
-    EXPECT_NE(m.find("--domain-height-L"), std::string::npos) << m;
-    EXPECT_EQ(m.find('\n'), std::string::npos) << m;
-  }
+  const std::string m = error_of([&] { simulate(c, "ht.json", o, dir); });
+  EXPECT_EQ(m.rfind("ht.json: the fish turned towards the window's edge", 0), 0u) << m;
+  EXPECT_NE(m.find("--domain-height-L"), std::string::npos) << m;
+  EXPECT_EQ(m.find('\n'), std::string::npos) << m;
   fs::remove_all(dir);
 }
 
