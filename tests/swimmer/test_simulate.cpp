@@ -76,7 +76,6 @@ TEST(SwimmerSimulate, CoarseHalfTailBeatTurnsClockwise) {
   SimulateOptions o;
   o.cells_per_length = 64;
   o.cycles = 2;
-  o.domain_height_L = 2.0;
   o.threads = 1;
   o.snapshot_phases_T = {0.3};
   const std::string dir = temp_dir("ht");
@@ -157,7 +156,6 @@ TEST(SwimmerSimulate, ResumeReproducesTheUninterruptedRun) {
   o.cells_per_length = 40;
   o.cycles = 1;
   o.domain_length_L = 2.5;
-  o.domain_height_L = 1.25;
   o.threads = 1;
   o.checkpoint_every_T = 0.1;
   o.snapshot_phases_T = {};
@@ -207,7 +205,6 @@ TEST(SwimmerSimulate, StopsAtThePeriodicState) {
   o.cycles = 16;
   o.periodic_tolerance = 0.03;
   o.domain_length_L = 3.0;
-  o.domain_height_L = 1.5;
   o.threads = 1;
   o.snapshot_phases_T = {0.0, 0.5};
   const std::string dir = temp_dir("periodic");
