@@ -545,4 +545,21 @@ double Simulation::kinetic_energy() const {
   return 0.5 * e * cfg_.h_m * cfg_.h_m;
 }
 
+Vec2 Simulation::total_momentum_m3_per_s() const {
+  const int nx = cfg_.nx, ny = cfg_.ny;
+  std::vector<Vec2> row(ny, Vec2::Zero());
+#pragma omp parallel for schedule(static)
+  for (int j = 0; j < ny; ++j) {
+    Vec2 m = Vec2::Zero();
+    for (int i = 0; i < nx; ++i) {  // the faces on each cell's low sides
+      const int k = idx(i, j);
+      m += Vec2(u_[k], v_[k]);
+    }
+    row[j] = m;
+  }
+  Vec2 m = Vec2::Zero();
+  for (const Vec2& r : row) m += r;  // fixed order: identical at any thread count
+  return m * cfg_.h_m * cfg_.h_m;
+}
+
 }  // namespace koi::solver

@@ -62,6 +62,10 @@ StepRecord make_record(const solver::Simulation& sim, const FishBody& fish, doub
   r.area_L2 = F.area_m2 / (L * L);
   r.inertia_L4 = fish.body_state().inertia_L4;
   r.inertia_grid_L4 = fish.grid_inertia_m4() / (L * L * L * L);
+  const solver::SolverConfig& g = sim.config();
+  const double window_m2 = g.nx * g.ny * g.h_m * g.h_m;
+  const Vec2 fluid_m3_per_s = sim.total_momentum_m3_per_s() - F.area_m2 * U;
+  r.window_drift_L_per_T = fluid_m3_per_s.dot(e) / (window_m2 - F.area_m2) * T / L;
   return r;
 }
 
@@ -69,7 +73,7 @@ CycleAverages cycle_averages(const std::vector<StepRecord>& rec, double t0, doub
   CycleAverages a;
   a.t0_T = t0, a.t1_T = t1;
   const double nan = std::numeric_limits<double>::quiet_NaN();
-  double wsum = 0, speed = 0, cp = 0, thrust_power = 0, ct = 0, cl = 0, cm = 0;
+  double wsum = 0, speed = 0, cp = 0, thrust_power = 0, ct = 0, cl = 0, cm = 0, drift = 0;
   double burst_w = 0, burst_df = 0, burst_cl = 0, coast_w = 0, coast_df = 0;
   double min_rate = std::numeric_limits<double>::infinity();
   a.speed_min_L_per_T = std::numeric_limits<double>::infinity();
@@ -87,7 +91,7 @@ CycleAverages cycle_averages(const std::vector<StepRecord>& rec, double t0, doub
     speed += w * r.speed_L_per_T;
     cp += w * r.C_P;
     thrust_power += w * r.C_Tp_thrust * r.speed_L_per_T;
-    ct += w * r.C_T, cl += w * r.C_L, cm += w * r.C_M;
+    ct += w * r.C_T, cl += w * r.C_L, cm += w * r.C_M, drift += w * r.window_drift_L_per_T;
     if (r.a2 > 0.5) burst_w += w, burst_df -= w * r.C_Tf, burst_cl += w * r.C_L;
     if (r.a2 < 1e-9) coast_w += w, coast_df -= w * r.C_Tf;
     if (r.omega_rad_per_T < min_rate) min_rate = r.omega_rad_per_T, a.max_turning_rate_t_T = r.t_T - t0;
@@ -102,6 +106,7 @@ CycleAverages cycle_averages(const std::vector<StepRecord>& rec, double t0, doub
   a.C_P = cp / wsum;
   a.froude_efficiency = a.C_P > 0 ? thrust_power / cp : nan;
   a.C_T = ct / wsum, a.C_L = cl / wsum, a.C_M = cm / wsum;
+  a.window_drift_L_per_T = drift / wsum;
   a.C_Df_burst = burst_w > 0 ? burst_df / burst_w : nan;
   a.C_L_burst = burst_w > 0 ? burst_cl / burst_w : nan;
   a.C_Df_coast = coast_w > 0 ? coast_df / coast_w : nan;

@@ -28,7 +28,7 @@ constexpr double kDeg = 180.0 / std::numbers::pi;
 const char* kColumns =
     "t_T,x_L,y_L,u_L_per_T,v_L_per_T,speed_L_per_T,heading_deg,turning_deg,C_T,C_Tp,C_Tf,C_L,C_M,C_P,"
     "cycle,cycle_t_T,omega_rad_per_T,C_T_penalization,a2,area_L2,inertia_L4,dt_T,C_T_surface,C_Tf_surface,"
-    "C_L_surface,C_M_surface,C_P_penalization,inertia_grid_L4";
+    "C_L_surface,C_M_surface,C_P_penalization,inertia_grid_L4,window_drift_L_per_T";
 
 struct Setup {
   int cells = 0, cycles = 0, max_cycles = 0;
@@ -81,7 +81,7 @@ std::string timeseries_csv(const std::vector<StepRecord>& rec, const Setup& s, d
                              r.C_L, r.C_M, r.C_P, static_cast<double>(cycle), r.t_T - s.report_T,
                              r.omega_rad_per_T, r.C_T_penalization, r.a2, r.area_L2, r.inertia_L4, r.dt_T,
                              r.C_T_surface, r.C_Tf_surface, r.C_L_surface, r.C_M_surface,
-                             r.C_P_penalization, r.inertia_grid_L4};
+                             r.C_P_penalization, r.inertia_grid_L4, r.window_drift_L_per_T};
     for (size_t k = 0; k < std::size(fields); ++k) {
       if (k) out.push_back(',');
       out.append(fmt(fields[k]));
@@ -102,14 +102,14 @@ std::vector<StepRecord> read_timeseries(const std::string& path, double upto_T) 
     std::stringstream ss(line);
     std::string cell;
     while (std::getline(ss, cell, ',')) v.push_back(std::stod(cell));
-    if (v.size() != 28) throw std::runtime_error(path + ": malformed row '" + line + "'");
+    if (v.size() != 29) throw std::runtime_error(path + ": malformed row '" + line + "'");
     StepRecord r;
     r.t_T = v[0], r.x_L = v[1], r.y_L = v[2], r.u_L_per_T = v[3], r.v_L_per_T = v[4];
     r.speed_L_per_T = v[5], r.heading_rad = v[6] / kDeg, r.C_T = v[8], r.C_Tp = v[9], r.C_Tf = v[10];
     r.C_L = v[11], r.C_M = v[12], r.C_P = v[13], r.omega_rad_per_T = v[16], r.C_T_penalization = v[17];
     r.a2 = v[18], r.area_L2 = v[19], r.inertia_L4 = v[20], r.dt_T = v[21];
     r.C_T_surface = v[22], r.C_Tf_surface = v[23], r.C_L_surface = v[24], r.C_M_surface = v[25];
-    r.C_P_penalization = v[26], r.inertia_grid_L4 = v[27];
+    r.C_P_penalization = v[26], r.inertia_grid_L4 = v[27], r.window_drift_L_per_T = v[28];
     r.C_Tp_thrust = std::max(r.C_Tp, 0.0);
     if (r.t_T > upto_T * (1 + 1e-7) + 1e-9) break;  // the CSV keeps 9 digits
     rec.push_back(r);
@@ -127,7 +127,8 @@ json averages_json(const CycleAverages& a) {
           {"max_clockwise_turning_rate_t_T", num(a.max_turning_rate_t_T)}, {"C_T", num(a.C_T)},
           {"C_L", num(a.C_L)}, {"C_M", num(a.C_M)}, {"C_Df_burst", num(a.C_Df_burst)},
           {"C_Df_coast", num(a.C_Df_coast)}, {"C_L_burst", num(a.C_L_burst)},
-          {"speed_min_L_per_T", num(a.speed_min_L_per_T)}, {"speed_max_L_per_T", num(a.speed_max_L_per_T)}};
+          {"speed_min_L_per_T", num(a.speed_min_L_per_T)}, {"speed_max_L_per_T", num(a.speed_max_L_per_T)},
+          {"window_drift_L_per_T", num(a.window_drift_L_per_T)}};
 }
 
 }  // namespace

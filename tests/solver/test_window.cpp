@@ -61,3 +61,17 @@ TEST(Window, FollowingWindowGivesTheSameDragAsAFixedOne) {
   EXPECT_GT(cd_b, 1.0);
   EXPECT_NEAR(cd_a, cd_b, 0.02 * cd_b);
 }
+
+// The window's total momentum: a uniform stream carries U times the area, a vortex none.
+TEST(Window, TotalMomentum) {
+  Simulation sim(open_box(64, 32, 1.0 / 8, Vec2(-4, -2)));
+  sim.set_velocity([](const Vec2&) { return Vec2(0.3, -0.1); });
+  const Vec2 m = sim.total_momentum_m3_per_s();
+  EXPECT_NEAR(m.x(), 0.3 * 8 * 4, 1e-9);
+  EXPECT_NEAR(m.y(), -0.1 * 8 * 4, 1e-9);
+  sim.set_velocity([](const Vec2& x) {
+    const double r2 = x.squaredNorm();
+    return Vec2(-x.y(), x.x()) * std::exp(-2.0 * r2);
+  });
+  EXPECT_LT(sim.total_momentum_m3_per_s().norm(), 1e-3 * 0.3 * 32);
+}

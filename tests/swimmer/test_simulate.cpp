@@ -133,6 +133,9 @@ TEST(SwimmerSimulate, CoarseHalfTailBeatTurnsClockwise) {
   // The paper (Sec. III.B): the lateral force is positive (to the fish's right) through the
   // burst; it is the centripetal force of the clockwise turn.
   EXPECT_GT(a.C_L_burst, 0.0);
+  // In the first cycles the window's fluid does not drift along with the fish (docs/swimmer.md:
+  // it does in long runs of a turning fish).
+  EXPECT_LT(std::abs(a.window_drift_L_per_T), 0.05 * a.U_a_L_per_T);
   EXPECT_GT(v_burst_end, 1.5 * v0) << "the burst accelerates";
   EXPECT_LT(v_end, 0.8 * v_max) << "the coast decelerates";
   // Outputs the rest of the pipeline reads.

@@ -232,6 +232,8 @@ class Simulation {
   double max_divergence() const;
   // Kinetic energy per unit density and span, ½∫|u|² dA (m⁴/s²).
   double kinetic_energy() const;
+  // Momentum per unit density and span of everything in the window, ∫u dA (m³/s), bodies included.
+  Vec2 total_momentum_m3_per_s() const;
 
   // Moves the window by whole cells (new cells get the free stream).
   void shift_window(int cells_x, int cells_y);

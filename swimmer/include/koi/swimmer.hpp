@@ -118,6 +118,10 @@ struct StepRecord {
   // Power the penalization gives the fluid, Σ f·u_s over the body's faces (diagnostic), and
   // the grid's I_C/(ρL⁴) that C_M uses (inertia_L4 is the continuum one).
   double C_P_penalization = 0.0, inertia_grid_L4 = 0.0;
+  // Mean velocity of the window's fluid outside the body along the heading, L/T: the co-moving
+  // drift a long run can build up in a finite window (docs/swimmer.md); ≈ 0 is what a fish in
+  // open water would see.
+  double window_drift_L_per_T = 0.0;
   double a2 = 0.0, area_L2 = 0.0, inertia_L4 = 0.0;
 };
 
@@ -141,6 +145,7 @@ struct CycleAverages {
   double C_Df_burst = 0.0, C_Df_coast = 0.0;  // mean friction drag −C_Tf where a2 > 0.5 / a2 ≈ 0
   double C_L_burst = 0.0;
   double speed_min_L_per_T = 0.0, speed_max_L_per_T = 0.0;
+  double window_drift_L_per_T = 0.0;  // mean of StepRecord::window_drift_L_per_T
 };
 CycleAverages cycle_averages(const std::vector<StepRecord>& records, double t0_T, double t1_T);
 
