@@ -528,37 +528,34 @@ double Simulation::max_divergence() const {
   return m / cfg_.h_m;
 }
 
-double Simulation::kinetic_energy() const {
+// Σ over the cells of f(u on the cell's low x face, v on its low y face), summed row by row in
+// a fixed order, so the result is identical at any thread count. zero: T's zero (Eigen types
+// are not zeroed by default construction).
+template <class T, class F>
+T Simulation::sum_over_cells(const T& zero, F f) const {
   const int nx = cfg_.nx, ny = cfg_.ny;
-  std::vector<double> row(ny, 0.0);
+  std::vector<T> row(ny, zero);
 #pragma omp parallel for schedule(static)
   for (int j = 0; j < ny; ++j) {
-    double e = 0;
+    T acc = zero;
     for (int i = 0; i < nx; ++i) {
       const int k = idx(i, j);
-      e += u_[k] * u_[k] + v_[k] * v_[k];
+      acc += f(u_[k], v_[k]);
     }
-    row[j] = e;
+    row[j] = acc;
   }
-  double e = 0;
-  for (double r : row) e += r;  // fixed order: identical at any thread count
+  T total = zero;
+  for (const T& r : row) total += r;
+  return total;
+}
+
+double Simulation::kinetic_energy() const {
+  const double e = sum_over_cells(0.0, [](double u, double v) { return u * u + v * v; });
   return 0.5 * e * cfg_.h_m * cfg_.h_m;
 }
 
 Vec2 Simulation::total_momentum_m3_per_s() const {
-  const int nx = cfg_.nx, ny = cfg_.ny;
-  std::vector<Vec2> row(ny, Vec2::Zero());
-#pragma omp parallel for schedule(static)
-  for (int j = 0; j < ny; ++j) {
-    Vec2 m = Vec2::Zero();
-    for (int i = 0; i < nx; ++i) {  // the faces on each cell's low sides
-      const int k = idx(i, j);
-      m += Vec2(u_[k], v_[k]);
-    }
-    row[j] = m;
-  }
-  Vec2 m = Vec2::Zero();
-  for (const Vec2& r : row) m += r;  // fixed order: identical at any thread count
+  const Vec2 m = sum_over_cells(Vec2(Vec2::Zero()), [](double u, double v) { return Vec2(u, v); });
   return m * cfg_.h_m * cfg_.h_m;
 }
 

@@ -233,8 +233,9 @@ SimulateResult simulate(const Case& c, const std::string& case_path, const Simul
   // across it, centred on the c.m. and following it by whole cells.
   solver::SolverConfig cfg;
   cfg.h_m = L / s.cells;
-  const double heading0_rad = o.initial_heading_deg * std::numbers::pi / 180.0;
-  const bool along_y = std::abs(std::sin(heading0_rad)) > std::abs(std::cos(heading0_rad));
+  const double heading0 = o.initial_heading_deg / kDeg;
+  const Vec2 e0(std::cos(heading0), std::sin(heading0));
+  const bool along_y = std::abs(e0.y()) > std::abs(e0.x());
   cfg.nx = 2 * static_cast<int>(std::lround(0.5 * (along_y ? s.domain_h_L : s.domain_L) * s.cells));
   cfg.ny = 2 * static_cast<int>(std::lround(0.5 * (along_y ? s.domain_L : s.domain_h_L) * s.cells));
   cfg.density_kg_m3 = rho;
@@ -258,8 +259,6 @@ SimulateResult simulate(const Case& c, const std::string& case_path, const Simul
   cfg.threads = o.threads;
   const Vec2 start_m = o.initial_cm_L * L;
   cfg.origin_m = start_m - 0.5 * cfg.h_m * Vec2(cfg.nx, cfg.ny);
-  const double heading0 = o.initial_heading_deg / kDeg;
-  const Vec2 e0(std::cos(heading0), std::sin(heading0));
   FishOptions fo;
   fo.length_m = L, fo.period_s = T, fo.initial_cm_m = start_m, fo.initial_heading_rad = heading0;
   fo.initial_velocity_m_per_s = o.initial_speed_L_per_s * L * e0;

@@ -259,6 +259,8 @@ class Simulation {
   void follow();
   double compute_dt() const;
   double max_speed(const std::vector<double>& u, const std::vector<double>& v) const;
+  template <class T, class F>
+  T sum_over_cells(const T& zero, F f) const;
   int idx(int i, int j) const { return (j + G) * stride_ + (i + G); }
 
   static constexpr int G = 3;  // ghost layers
