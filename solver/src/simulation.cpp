@@ -254,14 +254,20 @@ FluidMomentum Simulation::fluid_momentum(int b, const std::vector<double>& u,
   const bool blend = cfg_.penalization_form == PenalizationForm::blend;
   const auto share = [lam, blend](float chi) { return blend ? double(chi) : lam * chi / (1.0 + lam * chi); };
   const auto& f = faces_[b];
-  double sx = 0, sy = 0, a = 0;
+  double sx = 0, sy = 0, au = 0, av = 0;
   for (const auto& s : f.u) {
     const double p = share(s.chi);
-    a += p, sx += p * s.x_m, sy += p * s.y_m;
+    au += p, sy += p * s.y_m;
   }
-  if (a <= 0) return m;
-  m.area_m2 = a * h2;
-  m.centroid_m = Vec2(sx / a, sy / a);
+  for (const auto& s : f.v) {
+    const double p = share(s.chi);
+    av += p, sx += p * s.x_m;
+  }
+  if (au <= 0 || av <= 0) return m;
+  m.area_m2 = au * h2;
+  m.area_y_m2 = av * h2;
+  // About this point Σ_u p (y − c_y) = Σ_v p (x − c_x) = 0, so U_x, U_y and ω decouple.
+  m.centroid_m = Vec2(sx / av, sy / au);
   const Vec2 c = m.centroid_m;
   for (const auto& s : f.u) {
     const double p = share(s.chi) * h2, dy = s.y_m - c.y();
@@ -451,9 +457,11 @@ StepInfo Simulation::step() {
   surface_forces();
   for (size_t b = 0; b < bodies_.size(); ++b) {
     forces_[b].motion = bodies_[b]->rigid_motion();
-    double a = 0;
-    for (const auto& s : faces_[b].u) a += s.chi;
-    forces_[b].area_m2 = a * cfg_.h_m * cfg_.h_m;
+    double au = 0, av = 0;
+    for (const auto& s : faces_[b].u) au += s.chi;
+    for (const auto& s : faces_[b].v) av += s.chi;
+    forces_[b].area_m2 = au * cfg_.h_m * cfg_.h_m;
+    forces_[b].area_y_m2 = av * cfg_.h_m * cfg_.h_m;
   }
   info_.step = step_;
   info_.time_s = time_s_;

@@ -42,11 +42,13 @@ StepRecord make_record(const solver::Simulation& sim, const FishBody& fish, doub
   // Called after a step, so the step has a length.
   const double dt_step = fish.time_s() - fish.step_start_time_s();
   const Vec2 accel = (U - fish.step_start_velocity_m_per_s()) / dt_step;
-  r.C_T = rho * F.area_m2 * accel.dot(e) / f0;
+  // Each component's momentum has its own faces' mass (solver::FluidMomentum).
+  const Vec2 mass_accel(F.area_m2 * accel.x(), F.area_y_m2 * accel.y());
+  r.C_T = rho * mass_accel.dot(e) / f0;
   r.C_Tf = r.C_T - r.C_Tp;
   // Likewise the lateral force and the moment: Eq. (2a) across the heading and Eq. (2b),
   // M = d(I_C ω)/dt with the I_C(t) the coupling divides by.
-  r.C_L = rho * F.area_m2 * accel.dot(right) / f0;
+  r.C_L = rho * mass_accel.dot(right) / f0;
   r.C_M = rho * (fish.angular_momentum_m4_per_s() - fish.step_start_angular_momentum_m4_per_s()) / dt_step / m0;
   r.C_L_surface = Fsum.dot(right) / f0;
   r.C_M_surface = M / m0;
@@ -60,11 +62,12 @@ StepRecord make_record(const solver::Simulation& sim, const FishBody& fish, doub
   r.C_P_penalization = F.penalization_power_W_per_m / p0;
   r.a2 = fish.deforming_body().model().burst_envelope.value(r.t_T);
   r.area_L2 = F.area_m2 / (L * L);
+  r.area_y_L2 = F.area_y_m2 / (L * L);
   r.inertia_L4 = fish.body_state().inertia_L4;
   r.inertia_grid_L4 = fish.grid_inertia_m4() / (L * L * L * L);
   const solver::SolverConfig& g = sim.config();
   const double window_m2 = g.nx * g.ny * g.h_m * g.h_m;
-  const Vec2 fluid_m3_per_s = sim.total_momentum_m3_per_s() - F.area_m2 * U;
+  const Vec2 fluid_m3_per_s = sim.total_momentum_m3_per_s() - Vec2(F.area_m2 * U.x(), F.area_y_m2 * U.y());
   r.window_drift_L_per_T = fluid_m3_per_s.dot(e) / (window_m2 - F.area_m2) * T / L;
   return r;
 }

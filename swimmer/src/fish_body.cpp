@@ -161,12 +161,12 @@ void FishBody::sample(std::span<const Vec2> pts, std::span<double> sd, std::span
 }
 
 void FishBody::couple(const solver::FluidMomentum& f, double /*dt_s*/) {
-  if (options_.coupling == Coupling::vacuum || !(f.area_m2 > 0)) return;
+  if (options_.coupling == Coupling::vacuum || !(f.area_m2 > 0) || !(f.area_y_m2 > 0)) return;
   // The rigid motion that makes the penalization exchange no momentum (solver::FluidMomentum).
   // About the grid centroid g the linear and angular parts separate; the body rotates about its
   // own c.m. c, whose velocity is then u_g − ω × (g − c).
   const Vec2 d = f.centroid_m - now_.cm_m;
-  const Vec2 U_g = (f.linear_m3_per_s - f.deformation_linear_m3_per_s) / f.area_m2;
+  const Vec2 U_g = f.rigid_velocity_m_per_s();
   const double w = (f.angular_m4_per_s - f.deformation_angular_m4_per_s) / f.polar_m4;
   const Vec2 U = U_g - w * Vec2(-d.y(), d.x());
   now_.velocity_m_per_s = U;

@@ -28,7 +28,7 @@ constexpr double kDeg = 180.0 / std::numbers::pi;
 const char* kColumns =
     "t_T,x_L,y_L,u_L_per_T,v_L_per_T,speed_L_per_T,heading_deg,turning_deg,C_T,C_Tp,C_Tf,C_L,C_M,C_P,"
     "cycle,cycle_t_T,omega_rad_per_T,C_T_penalization,a2,area_L2,inertia_L4,dt_T,C_T_surface,C_Tf_surface,"
-    "C_L_surface,C_M_surface,C_P_penalization,inertia_grid_L4,window_drift_L_per_T";
+    "C_L_surface,C_M_surface,C_P_penalization,inertia_grid_L4,window_drift_L_per_T,area_y_L2";
 
 struct Setup {
   int cells = 0, cycles = 0, max_cycles = 0;
@@ -81,7 +81,7 @@ std::string timeseries_csv(const std::vector<StepRecord>& rec, const Setup& s, d
                              r.C_L, r.C_M, r.C_P, static_cast<double>(cycle), r.t_T - s.report_T,
                              r.omega_rad_per_T, r.C_T_penalization, r.a2, r.area_L2, r.inertia_L4, r.dt_T,
                              r.C_T_surface, r.C_Tf_surface, r.C_L_surface, r.C_M_surface,
-                             r.C_P_penalization, r.inertia_grid_L4, r.window_drift_L_per_T};
+                             r.C_P_penalization, r.inertia_grid_L4, r.window_drift_L_per_T, r.area_y_L2};
     for (size_t k = 0; k < std::size(fields); ++k) {
       if (k) out.push_back(',');
       out.append(fmt(fields[k]));
@@ -102,7 +102,7 @@ std::vector<StepRecord> read_timeseries(const std::string& path, double upto_T) 
     std::stringstream ss(line);
     std::string cell;
     while (std::getline(ss, cell, ',')) v.push_back(std::stod(cell));
-    if (v.size() != 29) throw std::runtime_error(path + ": malformed row '" + line + "'");
+    if (v.size() != 30) throw std::runtime_error(path + ": malformed row '" + line + "'");
     StepRecord r;
     r.t_T = v[0], r.x_L = v[1], r.y_L = v[2], r.u_L_per_T = v[3], r.v_L_per_T = v[4];
     r.speed_L_per_T = v[5], r.heading_rad = v[6] / kDeg, r.C_T = v[8], r.C_Tp = v[9], r.C_Tf = v[10];
@@ -110,6 +110,7 @@ std::vector<StepRecord> read_timeseries(const std::string& path, double upto_T) 
     r.a2 = v[18], r.area_L2 = v[19], r.inertia_L4 = v[20], r.dt_T = v[21];
     r.C_T_surface = v[22], r.C_Tf_surface = v[23], r.C_L_surface = v[24], r.C_M_surface = v[25];
     r.C_P_penalization = v[26], r.inertia_grid_L4 = v[27], r.window_drift_L_per_T = v[28];
+    r.area_y_L2 = v[29];
     r.C_Tp_thrust = std::max(r.C_Tp, 0.0);
     if (r.t_T > upto_T * (1 + 1e-7) + 1e-9) break;  // the CSV keeps 9 digits
     rec.push_back(r);
@@ -169,12 +170,12 @@ void check_case(const Case& c, const std::string& path) {
   }
 }
 
-void use_fish_penalization(solver::SolverConfig& cfg) {
+void use_fish_penalization(solver::SolverConfig& cfg, double edge_width_cells) {
   // With the sharp mask of a stiff implicit penalization the thin tail flickers as faces
   // switch, and with one pass the body slips by O(Δt); both kept the fish's speed from
   // converging with resolution (docs/swimmer.md).
   cfg.penalization_form = solver::PenalizationForm::blend;
-  cfg.mollification_cells = 1.0;
+  cfg.mollification_cells = edge_width_cells;
   cfg.interface_shift_cells = 0.0;
   cfg.penalization_passes = 2;
 }
@@ -209,6 +210,8 @@ SimulateResult simulate(const Case& c, const std::string& case_path, const Simul
   if (s.domain_h_L < 1.0 || s.domain_h_L > s.domain_L)
     throw std::runtime_error(case_path + ": the domain height must lie between 1 L and the domain length");
   if (!(o.cfl > 0 && o.cfl <= 1.0)) throw std::runtime_error(case_path + ": CFL number must lie in (0, 1]");
+  if (!(o.edge_width_cells >= 0.25 && o.edge_width_cells <= 4.0))
+    throw std::runtime_error(case_path + ": the edge width must lie in 0.25..4 cells");
   if (!std::isfinite(o.initial_speed_L_per_s) || std::abs(o.initial_speed_L_per_s * T) > 5.0)
     throw std::runtime_error(case_path + ": initial speed must be finite and below 5 L/T");
   {
@@ -220,6 +223,9 @@ SimulateResult simulate(const Case& c, const std::string& case_path, const Simul
     fp["simulation"].erase("domain_height_L");
     // Appended only when not the old fixed aspect ratio, so earlier run folders still resume.
     if (s.domain_h_L != 0.5 * s.domain_L) fp["koi_simulate"].push_back(s.domain_h_L);
+    // Folders run before the edge width was an option had 1 cell; the width is always in now,
+    // so they are refused rather than resumed with another edge.
+    fp["koi_simulate"].push_back({"edge_width_cells", o.edge_width_cells});
     s.fingerprint = std::to_string(std::hash<std::string>{}(fp.dump()));
   }
   fs::create_directories(dir);
@@ -242,7 +248,7 @@ SimulateResult simulate(const Case& c, const std::string& case_path, const Simul
   cfg.kinematic_viscosity_m2_s = L * L / (s.reynolds * T);
   cfg.cfl = o.cfl;
   cfg.follow_body = 0;
-  use_fish_penalization(cfg);
+  use_fish_penalization(cfg, o.edge_width_cells);
   {
     // The solver's CFL bound sees the fluid and the rigid body motion only; a fish starting
     // from rest in still water would get the viscous step. Bound the step by the fastest
@@ -349,8 +355,7 @@ SimulateResult simulate(const Case& c, const std::string& case_path, const Simul
       };
       sim.set_velocity([&](const Vec2& x) { return inside(x) ? u0 : Vec2(0, 0); });
       const solver::FluidMomentum m = sim.momentum_under_body(0);
-      const double got = m.area_m2 > 0
-          ? ((m.linear_m3_per_s - m.deformation_linear_m3_per_s) / m.area_m2).dot(e0) : 0.0;
+      const double got = m.rigid_velocity_m_per_s().dot(e0);
       if (got > 1e-12 * u0.norm()) {
         const double k = u0.norm() / got;
         sim.set_velocity([&](const Vec2& x) { return inside(x) ? Vec2(k * u0) : Vec2(0, 0); });
@@ -494,6 +499,7 @@ SimulateResult simulate(const Case& c, const std::string& case_path, const Simul
               {"name", c.name},
               {"reynolds", s.reynolds},
               {"cells_per_length", s.cells},
+              {"edge_width_cells", o.edge_width_cells},
               {"grid", {cfg.nx, cfg.ny}},
               {"domain_L", {cfg.nx * cfg.h_m / L, cfg.ny * cfg.h_m / L}},
               {"cycles", s.cycles},

@@ -160,7 +160,7 @@ TEST(SwimmerFishBody, CheckpointStateRoundTrips) {
   FishBody a = make_fish(c, Coupling::fluid);
   a.set_time(0.01);
   solver::FluidMomentum m;
-  m.area_m2 = 1e-4, m.centroid_m = a.pose().cm, m.linear_m3_per_s = Vec2(2e-6, 1e-7), m.polar_m4 = 1e-9;
+  m.area_m2 = m.area_y_m2 = 1e-4, m.centroid_m = a.pose().cm, m.linear_m3_per_s = Vec2(2e-6, 1e-7), m.polar_m4 = 1e-9;
   m.angular_m4_per_s = 1e-12;
   a.couple(m, 0.01);
   EXPECT_NEAR(a.velocity_m_per_s().x(), 0.02, 1e-12);

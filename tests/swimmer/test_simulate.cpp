@@ -38,7 +38,7 @@ std::string slurp(const std::string& path) {
 struct Row {
   double cycle_t_T, speed, turning_deg, omega, C_M;
   int cycle;
-  double u, v, heading_deg, C_T, C_Tp, C_Tf, area, dt, C_L, inertia, t_T;
+  double u, v, heading_deg, C_T, C_Tp, C_Tf, area, dt, C_L, inertia, t_T, area_y;
 };
 std::vector<Row> read_rows(const std::string& path) {
   std::ifstream in(path);
@@ -51,7 +51,7 @@ std::vector<Row> read_rows(const std::string& path) {
     std::string cell;
     while (std::getline(ss, cell, ',')) v.push_back(std::stod(cell));
     rows.push_back({v[15], v[5], v[7], v[16], v[12], static_cast<int>(v[14]), v[3], v[4], v[6], v[8], v[9],
-                    v[10], v[19], v[21], v[11], v[27], v[0]});
+                    v[10], v[19], v[21], v[11], v[27], v[0], v[29]});
   }
   return rows;
 }
@@ -103,12 +103,13 @@ TEST(SwimmerSimulate, CoarseHalfTailBeatTurnsClockwise) {
   }
   EXPECT_LT(cm_up / w_up, 0.0) << "moment should be clockwise in the up stroke";
   // C_T is the body's momentum rate (docs/swimmer.md): over the run its impulse ∫C_T dt equals
-  // 2 ∫A du_C·ê (units ½ρL³/T), and the friction part is what the pressure thrust leaves.
+  // 2 ∫(A_x du_x, A_y du_y)·ê (units ½ρL³/T; A_x, A_y the areas over the u and v faces), and
+  // the friction part is what the pressure thrust leaves.
   double impulse = 0, momentum = 0;
   for (size_t k = 1; k < rows.size(); ++k) {
     const double th = rows[k].heading_deg * std::numbers::pi / 180.0;
-    momentum += 2.0 * rows[k].area *
-                ((rows[k].u - rows[k - 1].u) * std::cos(th) + (rows[k].v - rows[k - 1].v) * std::sin(th));
+    momentum += 2.0 * (rows[k].area * (rows[k].u - rows[k - 1].u) * std::cos(th) +
+                       rows[k].area_y * (rows[k].v - rows[k - 1].v) * std::sin(th));
     impulse += rows[k].C_T * rows[k].dt;
     EXPECT_NEAR(rows[k].C_Tf, rows[k].C_T - rows[k].C_Tp, 1e-6);
   }
@@ -119,8 +120,8 @@ TEST(SwimmerSimulate, CoarseHalfTailBeatTurnsClockwise) {
   double lateral = 0, lateral_impulse = 0, moment_impulse = 0, max_spin = 0, max_gap = 0;
   for (size_t k = 1; k < rows.size(); ++k) {
     const double th = rows[k].heading_deg * std::numbers::pi / 180.0;
-    lateral += 2.0 * rows[k].area *
-               ((rows[k].u - rows[k - 1].u) * std::sin(th) - (rows[k].v - rows[k - 1].v) * std::cos(th));
+    lateral += 2.0 * (rows[k].area * (rows[k].u - rows[k - 1].u) * std::sin(th) -
+                      rows[k].area_y * (rows[k].v - rows[k - 1].v) * std::cos(th));
     lateral_impulse += rows[k].C_L * rows[k].dt;
     moment_impulse += rows[k].C_M * rows[k].dt;
     const double spin = 2.0 * rows[k].inertia * rows[k].omega;
@@ -199,16 +200,23 @@ TEST(SwimmerSimulate, ResumeReproducesTheUninterruptedRun) {
 // less than the tolerance over each of the last two cycles, reports that cycle, and leaves the
 // snapshots of that cycle. Short one-T cycles on a coarse grid at Re = 500 (where the speed
 // settles within about ten cycles; at the paper's Re it takes longer) keep it fast.
-TEST(SwimmerSimulate, StopsAtThePeriodicState) {
+// HT with one-T cycles at Re = 500, 40 cells/L in a 3 L square window (it turns by ≈ 40° in
+// ten cycles): a fish whose speed settles in a few seconds of CPU.
+static std::pair<Case, SimulateOptions> short_cycles() {
   Case c = load("ht.json");
   c.kinematics.burst_envelope.coast_T = 0.25;
   c.simulation.reynolds = 500.0;
   SimulateOptions o;
   o.cells_per_length = 40;
+  o.domain_length_L = o.domain_height_L = 3.0;
+  o.threads = 1;
+  return {c, o};
+}
+
+TEST(SwimmerSimulate, StopsAtThePeriodicState) {
+  auto [c, o] = short_cycles();
   o.cycles = 16;
   o.periodic_tolerance = 0.03;
-  o.domain_length_L = 3.0;
-  o.threads = 1;
   o.snapshot_phases_T = {0.0, 0.5};
   const std::string dir = temp_dir("periodic");
   const SimulateResult r = simulate(c, "ht.json", o, dir);
@@ -237,6 +245,33 @@ TEST(SwimmerSimulate, StopsAtThePeriodicState) {
   EXPECT_TRUE(again.resumed);
   EXPECT_EQ(again.cycles, r.cycles);
   fs::remove_all(dir);
+}
+
+// A quarter turn of the whole problem maps the staggered grid onto itself (u faces onto v
+// faces), so a fish swimming along −y must do exactly what it does along +x. It did not while
+// the coupling divided the y momentum (carried by the v faces) by the u faces' area: with the
+// half-cell edge at 40 cells/L the speeds of the two parted by 5 % in the first cycle and the
+// −y fish ran away (0.35 L/T) after a few.
+TEST(SwimmerSimulate, SwimmingAlongYIsSwimmingAlongX) {
+  auto [c, o] = short_cycles();
+  o.cycles = 3;
+  o.snapshot_phases_T = {};
+  std::vector<nlohmann::json> runs;
+  for (double heading : {0.0, -90.0}) {
+    o.initial_heading_deg = heading;
+    const std::string dir = temp_dir("quarter_turn");
+    simulate(c, "ht.json", o, dir);
+    runs.push_back(nlohmann::json::parse(slurp(dir + "/result.json")));
+    fs::remove_all(dir);
+  }
+  for (int k = 0; k < 3; ++k) {
+    const auto &a = runs[0]["all_cycles"][k], &b = runs[1]["all_cycles"][k];
+    const double U = a["U_a_L_per_T"].get<double>();
+    EXPECT_GT(U, 0.01);
+    EXPECT_NEAR(b["U_a_L_per_T"].get<double>(), U, 1e-4 * U) << "cycle " << k + 1;
+    EXPECT_NEAR(b["turning_deg"].get<double>(), a["turning_deg"].get<double>(), 1e-3) << "cycle " << k + 1;
+    EXPECT_NEAR(b["C_L_burst"].get<double>(), a["C_L_burst"].get<double>(), 1e-4 * std::abs(a["C_L_burst"].get<double>()));
+  }
 }
 
 TEST(SwimmerSimulate, ImpossibleParametersAreRefused) {

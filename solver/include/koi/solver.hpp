@@ -85,14 +85,27 @@ struct RigidMotion {
 // ∫p (u_s − u) = 0 and ∫p (x − c) × (u_s − u) = 0 makes the penalization exchange no momentum, so
 // fluid and body together conserve it. Weighting by χ instead would not: a stiff λ holds even the
 // faces with χ ≪ 1 at u_s, and the body then gains the momentum of that shell for free.
+// On the staggered grid u and v live on different faces, so each integral of a velocity
+// component runs over that component's faces: the x parts over the u faces, the y parts over the
+// v faces. Their weights need not add up to the same area (a narrow edge makes the difference
+// O(h) noise), and a body swimming along y would otherwise be moved by the wrong mass.
 struct FluidMomentum {
-  double area_m2 = 0.0;                    // ∫ p dA
-  Vec2 centroid_m{0.0, 0.0};               // ∫ p x dA / ∫ p dA
+  double area_m2 = 0.0;                    // ∫ p dA over the u faces (the x momentum's mass)
+  double area_y_m2 = 0.0;                  // ∫ p dA over the v faces (the y momentum's mass)
+  // (∫ p x dA over the v faces / area_y, ∫ p y dA over the u faces / area): the point about which
+  // the rigid motion's linear and angular parts separate exactly.
+  Vec2 centroid_m{0.0, 0.0};
   Vec2 linear_m3_per_s{0.0, 0.0};          // ∫ p u dA
   double angular_m4_per_s = 0.0;           // ∫ p (x − c) × u dA about centroid_m
   double polar_m4 = 0.0;                   // ∫ p |x − c|² dA
   Vec2 deformation_linear_m3_per_s{0.0, 0.0};  // ∫ p u_def dA
   double deformation_angular_m4_per_s = 0.0;   // ∫ p (x − c) × u_def dA
+  // The rigid velocity at centroid_m that makes the exchange momentum-free: each component's
+  // momentum less the deformation's, over that component's area.
+  Vec2 rigid_velocity_m_per_s() const {
+    const Vec2 p = linear_m3_per_s - deformation_linear_m3_per_s;
+    return {area_m2 > 0 ? p.x() / area_m2 : 0.0, area_y_m2 > 0 ? p.y() / area_y_m2 : 0.0};
+  }
 };
 
 // An immersed body. The solver asks it, once per step, for its signed distance and deformation
@@ -158,7 +171,8 @@ struct BodyForces {
   Vec2 viscous_N_per_m{0.0, 0.0};
   double pressure_moment_N = 0.0, viscous_moment_N = 0.0;
   double pressure_power_W_per_m = 0.0, viscous_power_W_per_m = 0.0;  // given to the fluid
-  double area_m2 = 0.0;  // ∫ χ dA
+  double area_m2 = 0.0;    // ∫ χ dA over the u faces (the mass of the body's x momentum)
+  double area_y_m2 = 0.0;  // ... over the v faces (y momentum)
   RigidMotion motion;
 };
 

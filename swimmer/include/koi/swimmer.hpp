@@ -99,10 +99,15 @@ class FishBody final : public solver::Body {
   solver::Box box_;
 };
 
-// The body-edge settings koi simulate runs a fish with: blended penalization over ±1 cell around
-// the outline and two penalize → project passes per stage (docs/swimmer.md, "Body edge and
-// coupling"). Benchmarks and tests that step a FishBody themselves use the same.
-void use_fish_penalization(solver::SolverConfig& config);
+// Half-width of the fish's smoothed edge, cells: χ goes from 1 to 0 over ±this around the outline
+// (docs/swimmer.md, "Body edge and coupling").
+inline constexpr double kDefaultEdgeWidthCells = 1.0;
+
+// The body-edge settings koi simulate runs a fish with: blended penalization over
+// ±edge_width_cells around the outline and two penalize → project passes per stage
+// (docs/swimmer.md, "Body edge and coupling"). Benchmarks and tests that step a FishBody
+// themselves use the same.
+void use_fish_penalization(solver::SolverConfig& config, double edge_width_cells = kDefaultEdgeWidthCells);
 
 // Coefficients of one recorded step, non-dimensionalized with ρ, L and T (docs/swimmer.md).
 struct StepRecord {
@@ -123,6 +128,8 @@ struct StepRecord {
   // open water would see.
   double window_drift_L_per_T = 0.0;
   double a2 = 0.0, area_L2 = 0.0, inertia_L4 = 0.0;
+  // The grid area over the v faces (area_L2 is over the u faces): the mass of the y momentum.
+  double area_y_L2 = 0.0;
 };
 
 // Converts the solver's forces on the fish into a StepRecord; call it after sim.step().
@@ -162,6 +169,7 @@ struct SimulateOptions {
   double initial_speed_L_per_s = 0.0;
   double initial_heading_deg = 0.0;
   double cfl = 0.4;
+  double edge_width_cells = kDefaultEdgeWidthCells;  // see kDefaultEdgeWidthCells
   std::vector<double> snapshot_phases_T{0.0, 0.3, 0.75, 1.0};  // relative to the reported cycle
   double midline_every_T = 0.05;   // world midline output interval
   double checkpoint_every_T = 0.25;
