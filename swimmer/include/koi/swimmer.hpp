@@ -99,9 +99,11 @@ class FishBody final : public solver::Body {
   solver::Box box_;
 };
 
-// Half-width of the fish's smoothed edge, cells: χ goes from 1 to 0 over ±this around the outline
-// (docs/swimmer.md, "Body edge and coupling").
-inline constexpr double kDefaultEdgeWidthCells = 1.0;
+// Half-width of the fish's smoothed edge, cells: χ goes from 1 to 0 over ±this around the outline.
+// The smoothing thickens the body's boundary layer, which slows the fish by an amount ∝ the width
+// on top of the grid's own error; half a cell removes most of it (narrower edges gain < 1 % and
+// make the forces noisier; docs/swimmer.md, "Edge width").
+inline constexpr double kDefaultEdgeWidthCells = 0.5;
 
 // The body-edge settings koi simulate runs a fish with: blended penalization over
 // ±edge_width_cells around the outline and two penalize → project passes per stage
