@@ -287,6 +287,10 @@ TEST(SwimmerSimulate, ImpossibleParametersAreRefused) {
   SimulateOptions o;
   o.cells_per_length = 8;
   EXPECT_NE(error_of([&] { simulate(c, "ht.json", o, temp_dir("cells")); }).find("cells per length"), std::string::npos);
+  o.cells_per_length = 32;
+  o.edge_width_cells = 0.1;  // a sharp edge would flicker as faces switch (docs/swimmer.md)
+  EXPECT_NE(error_of([&] { simulate(c, "ht.json", o, temp_dir("edge")); }).find("ht.json: the edge width must lie in"),
+            std::string::npos);
 }
 
 // A window too small for the body (here 2.5 L × 1 L with the fish pointing diagonally, its tail
