@@ -200,8 +200,9 @@ TEST(SwimmerSimulate, ResumeReproducesTheUninterruptedRun) {
 // less than the tolerance over each of the last two cycles, reports that cycle, and leaves the
 // snapshots of that cycle. Short one-T cycles on a coarse grid at Re = 500 (where the speed
 // settles within about ten cycles; at the paper's Re it takes longer) keep it fast.
-// HT with one-T cycles at Re = 500, 40 cells/L in a 3 L square window (it turns by ≈ 40° in
-// ten cycles): a fish whose speed settles in a few seconds of CPU.
+// HT with one-T cycles at Re = 500, 40 cells/L in a 3 L square window (it turns by ≈ 2–3° per
+// cycle, too far for an oblong window by the time it settles): a fish whose speed settles in a
+// few seconds of CPU.
 static std::pair<Case, SimulateOptions> short_cycles() {
   Case c = load("ht.json");
   c.kinematics.burst_envelope.coast_T = 0.25;
