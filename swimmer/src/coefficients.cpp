@@ -118,10 +118,14 @@ CycleAverages cycle_averages(const std::vector<StepRecord>& rec, double t0, doub
   a.net_speed_L_per_T = span > 0 ? std::hypot(last->x_L - s.x_L, last->y_L - s.y_L) / span : nan;
   a.turning_deg = (last->heading_rad - s.heading_rad) * 180.0 / std::numbers::pi;
   a.turning_min_deg = a.turning_max_deg = 0.0;
+  a.turning_burst_deg = a.burst_end_t_T = nan;
+  bool bursting = false;
   for (const auto& r : rec) {
     const double mid = r.t_T - 0.5 * r.dt_T;
     if (mid < t0 || mid > t1) continue;
     const double turn = (r.heading_rad - s.heading_rad) * 180.0 / std::numbers::pi;
+    if (r.a2 >= 1e-9) bursting = true;
+    else if (bursting && std::isnan(a.turning_burst_deg)) a.turning_burst_deg = turn, a.burst_end_t_T = r.t_T - t0;
     if (turn < a.turning_min_deg) a.turning_min_deg = turn, a.turning_min_t_T = r.t_T - t0;
     a.turning_max_deg = std::max(a.turning_max_deg, turn);
   }

@@ -150,6 +150,10 @@ struct CycleAverages {
   // turning angle at the end of the up stroke" for HT) and counter-clockwise (≥ 0) turn.
   double turning_min_deg = 0.0, turning_max_deg = 0.0, turning_min_t_T = 0.0;
   double max_turning_rate_t_T = 0.0;  // cycle time of the largest clockwise turning rate
+  // θ − θ(t0) when the burst ends (first step with a2 = 0 after a2 > 0): the rotation the burst
+  // accomplishes, the paper's "about 6 degrees" for HT, without the coast's slow drift.
+  // NaN when the cycle has no coast (cruising).
+  double turning_burst_deg = 0.0, burst_end_t_T = 0.0;
   double C_T = 0.0, C_L = 0.0, C_M = 0.0;
   double C_Df_burst = 0.0, C_Df_coast = 0.0;  // mean friction drag −C_Tf where a2 > 0.5 / a2 ≈ 0
   double C_L_burst = 0.0;
