@@ -46,6 +46,10 @@ void register_simulate(CLI::App& app) {
                   "Half-width of the body's smoothed edge in grid cells (the mask goes from 1 to 0 over +-this around the outline)")
       ->capture_default_str()
       ->check(CLI::Range(0.25, 4.0));
+  cmd->add_option("--penalization-passes", args->o.penalization_passes,
+                  "Penalize -> project repetitions per time-step stage; each shrinks the body's slip, a first-order time error (docs/swimmer.md, \"Passes\")")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 16));
   cmd->add_option("--cfl", args->o.cfl, "CFL number of the adaptive time step (dimensionless)")->capture_default_str()->check(CLI::Range(0.01, 1.0));
   cmd->add_option("--snapshot-phases", args->phases, "Vorticity PNG+VTK snapshots at these times after the start of the reported cycle, units of T (default 0,0.3,0.75,1)")
       ->delimiter(',');

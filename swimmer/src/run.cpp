@@ -171,14 +171,14 @@ void check_case(const Case& c, const std::string& path) {
   }
 }
 
-void use_fish_penalization(solver::SolverConfig& cfg, double edge_width_cells) {
+void use_fish_penalization(solver::SolverConfig& cfg, double edge_width_cells, int passes) {
   // With the sharp mask of a stiff implicit penalization the thin tail flickers as faces
   // switch, and with one pass the body slips by O(Δt); both kept the fish's speed from
   // converging with resolution (docs/swimmer.md).
   cfg.penalization_form = solver::PenalizationForm::blend;
   cfg.mollification_cells = edge_width_cells;
   cfg.interface_shift_cells = 0.0;
-  cfg.penalization_passes = 2;
+  cfg.penalization_passes = passes;
 }
 
 SimulateResult simulate(const Case& c, const std::string& case_path, const SimulateOptions& o,
@@ -213,6 +213,8 @@ SimulateResult simulate(const Case& c, const std::string& case_path, const Simul
   if (!(o.cfl > 0 && o.cfl <= 1.0)) throw std::runtime_error(case_path + ": CFL number must lie in (0, 1]");
   if (!(o.edge_width_cells >= 0.25 && o.edge_width_cells <= 4.0))
     throw std::runtime_error(case_path + ": the edge width must lie in 0.25..4 cells");
+  if (o.penalization_passes < 1 || o.penalization_passes > 16)
+    throw std::runtime_error(case_path + ": the penalization passes must lie in 1..16");
   if (!std::isfinite(o.initial_speed_L_per_s) || std::abs(o.initial_speed_L_per_s * T) > 5.0)
     throw std::runtime_error(case_path + ": initial speed must be finite and below 5 L/T");
   {
@@ -227,6 +229,8 @@ SimulateResult simulate(const Case& c, const std::string& case_path, const Simul
     // Folders run before the edge width was an option had 1 cell; the width is always in now,
     // so they are refused rather than resumed with another edge.
     fp["koi_simulate"].push_back({"edge_width_cells", o.edge_width_cells});
+    // Appended only when not the long-standing two, so earlier folders still resume.
+    if (o.penalization_passes != 2) fp["koi_simulate"].push_back({"penalization_passes", o.penalization_passes});
     s.fingerprint = std::to_string(std::hash<std::string>{}(fp.dump()));
   }
   fs::create_directories(dir);
@@ -249,7 +253,7 @@ SimulateResult simulate(const Case& c, const std::string& case_path, const Simul
   cfg.kinematic_viscosity_m2_s = L * L / (s.reynolds * T);
   cfg.cfl = o.cfl;
   cfg.follow_body = 0;
-  use_fish_penalization(cfg, o.edge_width_cells);
+  use_fish_penalization(cfg, o.edge_width_cells, o.penalization_passes);
   {
     // The solver's CFL bound sees the fluid and the rigid body motion only; a fish starting
     // from rest in still water would get the viscous step. Bound the step by the fastest
@@ -500,7 +504,7 @@ SimulateResult simulate(const Case& c, const std::string& case_path, const Simul
               {"name", c.name},
               {"reynolds", s.reynolds},
               {"cells_per_length", s.cells},
-              {"edge_width_cells", o.edge_width_cells},
+              {"edge_width_cells", o.edge_width_cells}, {"penalization_passes", o.penalization_passes},
               {"grid", {cfg.nx, cfg.ny}},
               {"domain_L", {cfg.nx * cfg.h_m / L, cfg.ny * cfg.h_m / L}},
               {"cycles", s.cycles},

@@ -184,18 +184,15 @@ TEST(SwimmerSimulate, ResumeReproducesTheUninterruptedRun) {
   }
   EXPECT_EQ(slurp(a + "/timeseries.csv"), slurp(b + "/timeseries.csv"));
   // A different setting in the same folder is refused rather than mixed in.
-  o.cells_per_length = 48;
   fs::remove(fs::path(b) / "result.json");
-  EXPECT_THROW(
-      {
-        try {
-          simulate(c, "ht.json", o, b);
-        } catch (const std::runtime_error& e) {
-          EXPECT_NE(std::string(e.what()).find("--restart"), std::string::npos) << e.what();
-          throw;
-        }
-      },
-      std::runtime_error);
+  auto refused = [&](const SimulateOptions& other) {
+    return error_of([&] { simulate(c, "ht.json", other, b); }).find("--restart") != std::string::npos;
+  };
+  SimulateOptions finer = o, more_passes = o;
+  finer.cells_per_length = 48;
+  more_passes.penalization_passes = 3;
+  EXPECT_TRUE(refused(finer));
+  EXPECT_TRUE(refused(more_passes));
   fs::remove_all(a), fs::remove_all(b);
 }
 
@@ -294,6 +291,10 @@ TEST(SwimmerSimulate, ImpossibleParametersAreRefused) {
   o.cells_per_length = 32;
   o.edge_width_cells = 0.1;  // a sharp edge would flicker as faces switch (docs/swimmer.md)
   EXPECT_NE(error_of([&] { simulate(c, "ht.json", o, temp_dir("edge")); }).find("ht.json: the edge width must lie in"),
+            std::string::npos);
+  o.edge_width_cells = kDefaultEdgeWidthCells;
+  o.penalization_passes = 0;
+  EXPECT_NE(error_of([&] { simulate(c, "ht.json", o, temp_dir("passes")); }).find("ht.json: the penalization passes must lie in"),
             std::string::npos);
 }
 

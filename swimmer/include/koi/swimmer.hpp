@@ -105,11 +105,17 @@ class FishBody final : public solver::Body {
 // make the forces noisier; docs/swimmer.md, "Edge width").
 inline constexpr double kDefaultEdgeWidthCells = 0.5;
 
+// Penalize → project repetitions per Heun stage. The projection moves the velocity inside the
+// body again (by −∇φ), a first-order-in-Δt slip that each repetition shrinks (docs/swimmer.md,
+// "Body edge and coupling", and "Passes" for what it does to the free fish).
+inline constexpr int kDefaultPenalizationPasses = 2;
+
 // The body-edge settings koi simulate runs a fish with: blended penalization over
-// ±edge_width_cells around the outline and two penalize → project passes per stage
+// ±edge_width_cells around the outline and `passes` penalize → project passes per stage
 // (docs/swimmer.md, "Body edge and coupling"). Benchmarks and tests that step a FishBody
 // themselves use the same.
-void use_fish_penalization(solver::SolverConfig& config, double edge_width_cells = kDefaultEdgeWidthCells);
+void use_fish_penalization(solver::SolverConfig& config, double edge_width_cells = kDefaultEdgeWidthCells,
+                           int passes = kDefaultPenalizationPasses);
 
 // Coefficients of one recorded step, non-dimensionalized with ρ, L and T (docs/swimmer.md).
 struct StepRecord {
@@ -176,6 +182,7 @@ struct SimulateOptions {
   double initial_heading_deg = 0.0;
   double cfl = 0.4;
   double edge_width_cells = kDefaultEdgeWidthCells;  // see kDefaultEdgeWidthCells
+  int penalization_passes = kDefaultPenalizationPasses;  // 1..16, see kDefaultPenalizationPasses
   std::vector<double> snapshot_phases_T{0.0, 0.3, 0.75, 1.0};  // relative to the reported cycle
   double midline_every_T = 0.05;   // world midline output interval
   double checkpoint_every_T = 0.25;
