@@ -226,6 +226,7 @@ std::vector<double> FishBody::state() const {
                        k.velocity_m_per_s.y(), k.angular_velocity_rad_per_s});
   };
   std::vector<double> v;
+  v.reserve(26);  // also keeps GCC 12 from a false -Wstringop-overflow on the first insert
   put(v, committed_);
   put(v, pending_);
   put(v, now_);
