@@ -72,6 +72,9 @@ StepRecord make_record(const solver::Simulation& sim, const FishBody& fish, doub
   return r;
 }
 
+// The coast is where the burst envelope a2 has fallen to zero (it is exactly 0 there).
+static bool coasting(const StepRecord& r) { return r.a2 < 1e-9; }
+
 CycleAverages cycle_averages(const std::vector<StepRecord>& rec, double t0, double t1) {
   CycleAverages a;
   a.t0_T = t0, a.t1_T = t1;
@@ -96,7 +99,7 @@ CycleAverages cycle_averages(const std::vector<StepRecord>& rec, double t0, doub
     thrust_power += w * r.C_Tp_thrust * r.speed_L_per_T;
     ct += w * r.C_T, cl += w * r.C_L, cm += w * r.C_M, drift += w * r.window_drift_L_per_T;
     if (r.a2 > 0.5) burst_w += w, burst_df -= w * r.C_Tf, burst_cl += w * r.C_L;
-    if (r.a2 < 1e-9) coast_w += w, coast_df -= w * r.C_Tf;
+    if (coasting(r)) coast_w += w, coast_df -= w * r.C_Tf;
     if (r.omega_rad_per_T < min_rate) min_rate = r.omega_rad_per_T, a.max_turning_rate_t_T = r.t_T - t0;
     a.speed_min_L_per_T = std::min(a.speed_min_L_per_T, r.speed_L_per_T);
     a.speed_max_L_per_T = std::max(a.speed_max_L_per_T, r.speed_L_per_T);
@@ -124,7 +127,7 @@ CycleAverages cycle_averages(const std::vector<StepRecord>& rec, double t0, doub
     const double mid = r.t_T - 0.5 * r.dt_T;
     if (mid < t0 || mid > t1) continue;
     const double turn = (r.heading_rad - s.heading_rad) * 180.0 / std::numbers::pi;
-    if (r.a2 >= 1e-9) bursting = true;
+    if (!coasting(r)) bursting = true;
     else if (bursting && std::isnan(a.turning_burst_deg)) a.turning_burst_deg = turn, a.burst_end_t_T = r.t_T - t0;
     if (turn < a.turning_min_deg) a.turning_min_deg = turn, a.turning_min_t_T = r.t_T - t0;
     a.turning_max_deg = std::max(a.turning_max_deg, turn);

@@ -220,13 +220,17 @@ std::vector<Vec2> FishBody::midline_world_m(const std::vector<double>& s_L) cons
   return p;
 }
 
+// Checkpoint body state: 3 × 7 kinematic values, the pending flag and the angular momentum (the
+// original 23), then the three inertias appended later.
+static constexpr size_t kStateValuesV1 = 23, kStateValues = 26;
+
 std::vector<double> FishBody::state() const {
   auto put = [](std::vector<double>& v, const Kinematic& k) {
     v.insert(v.end(), {k.time_s, k.cm_m.x(), k.cm_m.y(), k.heading_rad, k.velocity_m_per_s.x(),
                        k.velocity_m_per_s.y(), k.angular_velocity_rad_per_s});
   };
   std::vector<double> v;
-  v.reserve(26);  // also keeps GCC 12 from a false -Wstringop-overflow on the first insert
+  v.reserve(kStateValues);  // also keeps GCC 12 from a false -Wstringop-overflow on the first insert
   put(v, committed_);
   put(v, pending_);
   put(v, now_);
@@ -238,7 +242,7 @@ std::vector<double> FishBody::state() const {
 }
 
 void FishBody::restore(std::span<const double> v) {
-  if (v.size() != 23 && v.size() != 26) throw std::invalid_argument("fish: checkpoint body state has the wrong size");
+  if (v.size() != kStateValuesV1 && v.size() != kStateValues) throw std::invalid_argument("fish: checkpoint body state has the wrong size");
   auto get = [&](size_t o) {
     Kinematic k;
     k.time_s = v[o], k.cm_m = Vec2(v[o + 1], v[o + 2]), k.heading_rad = v[o + 3];
@@ -249,7 +253,7 @@ void FishBody::restore(std::span<const double> v) {
   has_pending_ = v[21] != 0.0;
   angular_momentum_m4_per_s_ = v[22];
   state_ = body_.at(now_.time_s / options_.period_s);
-  if (v.size() == 26) {
+  if (v.size() == kStateValues) {
     committed_.inertia_m4 = v[23], pending_.inertia_m4 = v[24], now_.inertia_m4 = v[25];
   } else {
     const double L = options_.length_m;

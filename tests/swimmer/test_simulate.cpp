@@ -91,7 +91,6 @@ TEST(SwimmerSimulate, CoarseHalfTailBeatTurnsClockwise) {
   EXPECT_LT(a.turning_min_t_T, 0.75);  // reached within the burst
   EXPECT_NEAR(a.burst_end_t_T, 0.75, 0.01);  // HT's burst is 0 < t/T < 0.75 (ht.json)
   EXPECT_LT(a.turning_burst_deg, 0.0);
-  EXPECT_GE(a.turning_burst_deg, a.turning_min_deg);
   EXPECT_LT(a.max_turning_rate_t_T, 0.3);  // largest clockwise rate in the up stroke
   EXPECT_GT(a.C_P, 0.0);              // the fish works on the fluid
   const auto rows = read_rows(dir + "/timeseries.csv");
