@@ -1,5 +1,6 @@
 add_executable(koi_swimmer_tests
   test_cycle_averages.cpp
+  test_added_mass.cpp
   test_fish_body.cpp
   test_simulate.cpp)
 target_link_libraries(koi_swimmer_tests PRIVATE koi_swimmer GTest::gtest_main nlohmann_json::nlohmann_json)
