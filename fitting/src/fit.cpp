@@ -14,82 +14,13 @@
 #include <ceres/ceres.h>
 
 #include "koi/fitting.hpp"
-#include "model.hpp"
+#include "costs.hpp"
 
 namespace koi::fit {
 namespace {
 using namespace detail;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kTwoPi = 2 * std::numbers::pi;
-
-struct FramePoints {
-  double t_s = 0.0;
-  std::vector<double> X;
-  std::vector<Vec2> w;  // world, L
-  std::vector<double> d;  // head-frame offsets from the data (initial guesses)
-  std::vector<int> station;     // index of each point's station
-  std::vector<double> weight;   // per point: 1, or less at a station noisier than the rest
-};
-
-// Robust loss per point (Ceres' loss functions act on a whole residual block, here a frame):
-// scale the point's 2-D residual by g so that |g e|² = ρ(|e|²).
-template <typename T>
-T robust_scale(const T& s, Loss loss, double k) {
-  using std::log;
-  using std::sqrt;
-  double k2 = k * k;
-  if (loss == Loss::huber) {
-    if (s <= T(k2)) return T(1);
-    return sqrt((T(2 * k) * sqrt(s) - T(k2)) / s);
-  }
-  if (loss == Loss::cauchy) {
-    if (s < T(1e-12 * k2)) return T(1);
-    return sqrt(T(k2) * log(T(1) + s / T(k2)) / s);
-  }
-  return T(1);
-}
-
-struct WorldCost {
-  const FramePoints* f;
-  bool cruise;
-  Loss loss;
-  double k;
-  template <typename T>
-  bool operator()(const T* p, const T* pose, T* r) const {
-    using std::cos;
-    using std::sin;
-    const int n = static_cast<int>(f->X.size());
-    T hx[64], hy[64];
-    head_frame_points(p, f->X.data(), n, f->t_s, cruise, hx, hy);
-    T c = p[kScale] * cos(pose[2]), s = p[kScale] * sin(pose[2]);
-    for (int i = 0; i < n; ++i) {
-      T ex = pose[0] + c * hx[i] - s * hy[i] - T(f->w[i].x());
-      T ey = pose[1] + s * hx[i] + c * hy[i] - T(f->w[i].y());
-      ex *= T(f->weight[i]);
-      ey *= T(f->weight[i]);
-      T g = robust_scale(ex * ex + ey * ey, loss, k);
-      r[2 * i] = g * ex;
-      r[2 * i + 1] = g * ey;
-    }
-    return true;
-  }
-};
-
-// Lateral offsets only, on the data's head frame: cheap, for choosing among the starts.
-struct HeadCost {
-  const FramePoints* f;
-  bool cruise;
-  template <typename T>
-  bool operator()(const T* p, T* r) const {
-    T tT = phase_time(p, f->t_s), a2 = burst_envelope(p, f->t_s, cruise);
-    for (std::size_t i = 0; i < f->X.size(); ++i) {
-      T d, s;
-      lateral(p, T(f->X[i]), tT, a2, d, s);
-      r[i] = d - T(f->d[i]);
-    }
-    return true;
-  }
-};
 
 struct Bounds { double lo[kNumParams], hi[kNumParams]; };
 
@@ -279,9 +210,7 @@ FitResult fit_recording(const Recording& rec, const FitOptions& opt) {
     auto p = starts[si];
     ceres::Problem pb;
     for (std::size_t f = 0; f < frames.size(); f += stride) {
-      auto* cost = new ceres::AutoDiffCostFunction<HeadCost, ceres::DYNAMIC, kNumParams>(
-          new HeadCost{&frames[f], cruise}, static_cast<int>(frames[f].X.size()));
-      pb.AddResidualBlock(cost, nullptr, p.data());
+      pb.AddResidualBlock(new HeadCostFunction(&frames[f], cruise), nullptr, p.data());
     }
     std::vector<int> fixed_red = fixed;
     fixed_red.push_back(kScale);

@@ -1,0 +1,117 @@
+// Ceres cost functions of the fit (fit.cpp): the joint world fit and the cheap head-frame
+// problem of the multi-start. They compute exactly what the templated model of model.hpp gives;
+// only how the derivatives are obtained is chosen for speed (tests/fitting/test_costs.cpp checks
+// them against plain automatic differentiation).
+#pragma once
+
+#include <cmath>
+#include <vector>
+
+#include <ceres/ceres.h>
+
+#include "koi/fitting.hpp"
+#include "model.hpp"
+
+namespace koi::fit::detail {
+
+struct FramePoints {
+  double t_s = 0.0;
+  std::vector<double> X;
+  std::vector<Vec2> w;  // world, L
+  std::vector<double> d;  // head-frame offsets from the data (initial guesses)
+  std::vector<int> station;     // index of each point's station
+  std::vector<double> weight;   // per point: 1, or less at a station noisier than the rest
+};
+
+// Robust loss per point (Ceres' loss functions act on a whole residual block, here a frame):
+// scale the point's 2-D residual by g so that |g e|² = ρ(|e|²).
+template <typename T>
+T robust_scale(const T& s, Loss loss, double k) {
+  using std::log;
+  using std::sqrt;
+  double k2 = k * k;
+  if (loss == Loss::huber) {
+    if (s <= T(k2)) return T(1);
+    return sqrt((T(2 * k) * sqrt(s) - T(k2)) / s);
+  }
+  if (loss == Loss::cauchy) {
+    if (s < T(1e-12 * k2)) return T(1);
+    return sqrt(T(k2) * log(T(1) + s / T(k2)) / s);
+  }
+  return T(1);
+}
+
+struct WorldCost {
+  const FramePoints* f;
+  bool cruise;
+  Loss loss;
+  double k;
+  template <typename T>
+  bool operator()(const T* p, const T* pose, T* r) const {
+    const int n = static_cast<int>(f->X.size());
+    T hx[64], hy[64];
+    head_frame_points(p, f->X.data(), n, f->t_s, cruise, hx, hy);
+    place(p, pose, hx, hy, r);
+    return true;
+  }
+  // The residuals of head-frame points (hx, hy) placed in the world by pose.
+  template <typename T>
+  void place(const T* p, const T* pose, const T* hx, const T* hy, T* r) const {
+    using std::cos;
+    using std::sin;
+    const int n = static_cast<int>(f->X.size());
+    T c = p[kScale] * cos(pose[2]), s = p[kScale] * sin(pose[2]);
+    for (int i = 0; i < n; ++i) {
+      T ex = pose[0] + c * hx[i] - s * hy[i] - T(f->w[i].x());
+      T ey = pose[1] + s * hx[i] + c * hy[i] - T(f->w[i].y());
+      ex *= T(f->weight[i]);
+      ey *= T(f->weight[i]);
+      T g = robust_scale(ex * ex + ey * ey, loss, k);
+      r[2 * i] = g * ex;
+      r[2 * i + 1] = g * ey;
+    }
+  }
+};
+
+// Lateral offsets only, on the data's head frame: cheap, for choosing among the starts.
+// The templated form, kept as the reference the analytic HeadCostFunction is tested against.
+struct HeadCost {
+  const FramePoints* f;
+  bool cruise;
+  template <typename T>
+  bool operator()(const T* p, T* r) const {
+    T tT = phase_time(p, f->t_s), a2 = burst_envelope(p, f->t_s, cruise);
+    for (std::size_t i = 0; i < f->X.size(); ++i) {
+      T d, s;
+      lateral(p, T(f->X[i]), tT, a2, d, s);
+      r[i] = d - T(f->d[i]);
+    }
+    return true;
+  }
+};
+
+// HeadCost with its Jacobian in closed form (lateral_gradient): the multi-start spends most of
+// its time differentiating these offsets, and forward-mode Jets of 12 cost several times the
+// closed form. Residuals are bit-for-bit those of HeadCost<double>.
+class HeadCostFunction final : public ceres::CostFunction {
+ public:
+  HeadCostFunction(const FramePoints* f, bool cruise) : f_(f), cruise_(cruise) {
+    set_num_residuals(static_cast<int>(f->X.size()));
+    mutable_parameter_block_sizes()->push_back(kNumParams);
+  }
+  bool Evaluate(double const* const* parameters, double* r, double** jacobians) const override {
+    const double* p = parameters[0];
+    if (jacobians == nullptr || jacobians[0] == nullptr) return HeadCost{f_, cruise_}(p, r);
+    const double tT = phase_time(p, f_->t_s);
+    const EnvelopeGradient e = burst_envelope_gradient(p, f_->t_s, cruise_);
+    for (std::size_t i = 0; i < f_->X.size(); ++i)
+      r[i] = lateral_gradient(p, f_->X[i], tT, e, jacobians[0] + kNumParams * i) - f_->d[i];
+    return true;
+  }
+
+ private:
+  const FramePoints* f_;
+  bool cruise_;
+};
+
+}  // namespace koi::fit::detail

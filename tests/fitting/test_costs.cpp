@@ -1,0 +1,88 @@
+// The fit's hand-made cost functions (fitting/src/costs.hpp) against plain Ceres automatic
+// differentiation of the templated model: same residuals and Jacobians to round-off.
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "../../fitting/src/costs.hpp"
+#include "synth.hpp"
+
+namespace {
+using namespace koi::fit::detail;
+
+// Parameters around the paper's cases, with a1 shape and bend switched on, and frame times that
+// cover before the onset, both ramps, the plateau and after the burst.
+std::vector<std::array<double, kNumParams>> parameter_sets() {
+  std::vector<std::array<double, kNumParams>> out;
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (int k = 0; k < 6; ++k) {
+    std::array<double, kNumParams> p{};
+    p[kA] = 0.1 + 0.03 * u(rng);
+    p[kLambda] = 0.9 + 0.3 * u(rng);
+    p[kT] = 0.3 + 0.05 * u(rng);
+    p[kPhi0] = 3.0 * u(rng);
+    p[kAlpha] = k % 2 ? 0.0 : 0.4 + 0.3 * u(rng);
+    p[kOnset] = 0.05 + 0.01 * u(rng);
+    p[kBurst] = 1.2 + 0.3 * u(rng);
+    p[kRamp] = 0.5 + 0.3 * u(rng);
+    p[kB1] = 0.02 * u(rng);
+    p[kB2] = 0.03 * u(rng);
+    p[kX0] = 0.3 + 0.12 * u(rng);
+    p[kScale] = 1.0 + 0.03 * u(rng);
+    out.push_back(p);
+  }
+  return out;
+}
+
+FramePoints frame_at(double t_s, bool skip_one) {
+  FramePoints f;
+  f.t_s = t_s;
+  for (int i = 0; i <= 20; ++i) {
+    if (skip_one && i == 9) continue;  // a missing station: a gap of two panels
+    f.X.push_back(i / 20.0);
+    f.d.push_back(0.01 * std::sin(i + 10 * t_s));
+    f.w.push_back(koi::Vec2(0.3 - i / 20.0, 0.02 * std::cos(i + 7 * t_s)));
+    f.station.push_back(i);
+    f.weight.push_back(i == 20 ? 0.5 : 1.0);
+  }
+  return f;
+}
+
+void expect_same(ceres::CostFunction& mine, ceres::CostFunction& autodiff, std::vector<double*> blocks, const std::string& what) {
+  const int m = mine.num_residuals();
+  ASSERT_EQ(m, autodiff.num_residuals());
+  const auto& sizes = mine.parameter_block_sizes();
+  std::vector<std::vector<double>> j_mine, j_auto;
+  std::vector<double*> pm, pa;
+  for (int s : sizes) j_mine.emplace_back(m * s), j_auto.emplace_back(m * s);
+  for (std::size_t b = 0; b < sizes.size(); ++b) pm.push_back(j_mine[b].data()), pa.push_back(j_auto[b].data());
+  std::vector<double> r_mine(m), r_auto(m), r_plain(m);
+  ASSERT_TRUE(mine.Evaluate(blocks.data(), r_mine.data(), pm.data()));
+  ASSERT_TRUE(autodiff.Evaluate(blocks.data(), r_auto.data(), pa.data()));
+  ASSERT_TRUE(mine.Evaluate(blocks.data(), r_plain.data(), nullptr));
+  // Ceres' Jets divide by multiplying with the inverse: their values may differ from the plain
+  // double evaluation in the last bit.
+  for (int i = 0; i < m; ++i) {
+    EXPECT_NEAR(r_mine[i], r_auto[i], 1e-15 * (1.0 + std::abs(r_auto[i]))) << what << " residual " << i;
+    EXPECT_EQ(r_mine[i], r_plain[i]) << what << " residual " << i;
+  }
+  for (std::size_t b = 0; b < sizes.size(); ++b)
+    for (int i = 0; i < m * sizes[b]; ++i)
+      EXPECT_NEAR(j_mine[b][i], j_auto[b][i], 1e-11 * (1.0 + std::abs(j_auto[b][i])))
+          << what << " block " << b << " residual " << i / sizes[b] << " parameter " << i % sizes[b];
+}
+
+TEST(FittingCosts, HeadCostJacobianInClosedFormMatchesAutoDiff) {
+  for (bool cruise : {false, true})
+    for (auto p : parameter_sets())
+      for (double tT = -0.4; tT < 2.2; tT += 0.09) {
+        FramePoints f = frame_at(p[kOnset] + tT * p[kT], tT > 1.0);
+        HeadCostFunction mine(&f, cruise);
+        ceres::AutoDiffCostFunction<HeadCost, ceres::DYNAMIC, kNumParams> autodiff(
+            new HeadCost{&f, cruise}, static_cast<int>(f.X.size()));
+        expect_same(mine, autodiff, {p.data()}, "tT=" + std::to_string(tT) + (cruise ? " cruise" : ""));
+      }
+}
+
+}  // namespace
