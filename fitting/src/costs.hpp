@@ -4,7 +4,9 @@
 // them against plain automatic differentiation).
 #pragma once
 
+#include <algorithm>
 #include <cmath>
+#include <utility>
 #include <vector>
 
 #include <ceres/ceres.h>
@@ -48,18 +50,11 @@ struct WorldCost {
   double k;
   template <typename T>
   bool operator()(const T* p, const T* pose, T* r) const {
-    const int n = static_cast<int>(f->X.size());
-    T hx[64], hy[64];
-    head_frame_points(p, f->X.data(), n, f->t_s, cruise, hx, hy);
-    place(p, pose, hx, hy, r);
-    return true;
-  }
-  // The residuals of head-frame points (hx, hy) placed in the world by pose.
-  template <typename T>
-  void place(const T* p, const T* pose, const T* hx, const T* hy, T* r) const {
     using std::cos;
     using std::sin;
     const int n = static_cast<int>(f->X.size());
+    T hx[64], hy[64];
+    head_frame_points(p, f->X.data(), n, f->t_s, cruise, hx, hy);
     T c = p[kScale] * cos(pose[2]), s = p[kScale] * sin(pose[2]);
     for (int i = 0; i < n; ++i) {
       T ex = pose[0] + c * hx[i] - s * hy[i] - T(f->w[i].x());
@@ -70,6 +65,7 @@ struct WorldCost {
       r[2 * i] = g * ex;
       r[2 * i + 1] = g * ey;
     }
+    return true;
   }
 };
 
@@ -93,25 +89,42 @@ struct HeadCost {
 // HeadCost with its Jacobian in closed form (lateral_gradient): the multi-start spends most of
 // its time differentiating these offsets, and forward-mode Jets of 12 cost several times the
 // closed form. Residuals are bit-for-bit those of HeadCost<double>.
+// With `free` given, the parameter block holds only the parameters p[free[j]]; the others are
+// taken from `held` (which must outlive the cost). Same steps as a SubsetManifold on the whole
+// vector, without Ceres multiplying every Jacobian by the manifold's.
 class HeadCostFunction final : public ceres::CostFunction {
  public:
-  HeadCostFunction(const FramePoints* f, bool cruise) : f_(f), cruise_(cruise) {
+  HeadCostFunction(const FramePoints* f, bool cruise, const double* held = nullptr, std::vector<int> free = {})
+      : f_(f), cruise_(cruise), held_(held), free_(std::move(free)) {
     set_num_residuals(static_cast<int>(f->X.size()));
-    mutable_parameter_block_sizes()->push_back(kNumParams);
+    mutable_parameter_block_sizes()->push_back(held_ ? static_cast<int>(free_.size()) : kNumParams);
   }
   bool Evaluate(double const* const* parameters, double* r, double** jacobians) const override {
+    double full[kNumParams];
     const double* p = parameters[0];
+    if (held_) {
+      std::copy(held_, held_ + kNumParams, full);
+      for (std::size_t j = 0; j < free_.size(); ++j) full[free_[j]] = parameters[0][j];
+      p = full;
+    }
     if (jacobians == nullptr || jacobians[0] == nullptr) return HeadCost{f_, cruise_}(p, r);
     const double tT = phase_time(p, f_->t_s);
     const EnvelopeGradient e = burst_envelope_gradient(p, f_->t_s, cruise_);
-    for (std::size_t i = 0; i < f_->X.size(); ++i)
-      r[i] = lateral_gradient(p, f_->X[i], tT, e, jacobians[0] + kNumParams * i) - f_->d[i];
+    double grad[kNumParams];
+    const std::size_t nj = held_ ? free_.size() : static_cast<std::size_t>(kNumParams);
+    for (std::size_t i = 0; i < f_->X.size(); ++i) {
+      r[i] = lateral_gradient(p, f_->X[i], tT, e, held_ ? grad : jacobians[0] + kNumParams * i) - f_->d[i];
+      if (held_)
+        for (std::size_t j = 0; j < nj; ++j) jacobians[0][nj * i + j] = grad[free_[j]];
+    }
     return true;
   }
 
  private:
   const FramePoints* f_;
   bool cruise_;
+  const double* held_;
+  std::vector<int> free_;
 };
 
 }  // namespace koi::fit::detail

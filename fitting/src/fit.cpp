@@ -206,22 +206,29 @@ FitResult fit_recording(const Recording& rec, const FitOptions& opt) {
   std::array<double, kNumParams> best = starts.front();
   std::vector<std::pair<double, std::array<double, kNumParams>>> ranked;
   int tried = 0;
+  // The head-frame offsets do not depend on the length scale.
+  std::vector<int> free_red;
+  for (int i = 0; i < kNumParams; ++i)
+    if (i != kScale && std::find(fixed.begin(), fixed.end(), i) == fixed.end()) free_red.push_back(i);
   for (std::size_t si = 0; si < starts.size() && tried < std::max(1, opt.starts); ++si) {
     auto p = starts[si];
+    // Only the free parameters are a parameter block (q); the held ones stay in p.
+    std::vector<double> q;
+    for (int i : free_red) q.push_back(p[i] = std::clamp(p[i], bounds.lo[i], bounds.hi[i]));
     ceres::Problem pb;
-    for (std::size_t f = 0; f < frames.size(); f += stride) {
-      pb.AddResidualBlock(new HeadCostFunction(&frames[f], cruise), nullptr, p.data());
+    for (std::size_t f = 0; f < frames.size(); f += stride)
+      pb.AddResidualBlock(new HeadCostFunction(&frames[f], cruise, p.data(), free_red), nullptr, q.data());
+    for (std::size_t j = 0; j < free_red.size(); ++j) {
+      if (std::isfinite(bounds.lo[free_red[j]])) pb.SetParameterLowerBound(q.data(), static_cast<int>(j), bounds.lo[free_red[j]]);
+      if (std::isfinite(bounds.hi[free_red[j]])) pb.SetParameterUpperBound(q.data(), static_cast<int>(j), bounds.hi[free_red[j]]);
     }
-    std::vector<int> fixed_red = fixed;
-    fixed_red.push_back(kScale);
-    pb.SetManifold(p.data(), new ceres::SubsetManifold(kNumParams, fixed_red));
-    apply_bounds(pb, p.data(), bounds, fixed_red);
     ceres::Solver::Options so;
     so.max_num_iterations = 40;
     so.linear_solver_type = ceres::DENSE_QR;
     so.num_threads = 1;
     ceres::Solver::Summary sum;
     ceres::Solve(so, &pb, &sum);
+    for (std::size_t j = 0; j < free_red.size(); ++j) p[free_red[j]] = q[j];
     ++tried;
     ranked.emplace_back(sum.final_cost, p);
     if (sum.final_cost < best_cost) best_cost = sum.final_cost, best = p, res.start_used = static_cast<int>(si);

@@ -49,7 +49,8 @@ FramePoints frame_at(double t_s, bool skip_one) {
   return f;
 }
 
-void expect_same(ceres::CostFunction& mine, ceres::CostFunction& autodiff, std::vector<double*> blocks, const std::string& what) {
+void expect_same(ceres::CostFunction& mine, ceres::CostFunction& autodiff, std::vector<double*> blocks, bool jets,
+                 const std::string& what) {
   const int m = mine.num_residuals();
   ASSERT_EQ(m, autodiff.num_residuals());
   const auto& sizes = mine.parameter_block_sizes();
@@ -62,10 +63,11 @@ void expect_same(ceres::CostFunction& mine, ceres::CostFunction& autodiff, std::
   ASSERT_TRUE(autodiff.Evaluate(blocks.data(), r_auto.data(), pa.data()));
   ASSERT_TRUE(mine.Evaluate(blocks.data(), r_plain.data(), nullptr));
   // Ceres' Jets divide by multiplying with the inverse: their values may differ from the plain
-  // double evaluation in the last bit.
+  // double evaluation in the last bit. The closed form gives the double evaluation's residuals,
+  // Jets of any size the Jets' values.
   for (int i = 0; i < m; ++i) {
     EXPECT_NEAR(r_mine[i], r_auto[i], 1e-15 * (1.0 + std::abs(r_auto[i]))) << what << " residual " << i;
-    EXPECT_EQ(r_mine[i], r_plain[i]) << what << " residual " << i;
+    EXPECT_EQ(r_mine[i], jets ? r_auto[i] : r_plain[i]) << what << " residual " << i;
   }
   for (std::size_t b = 0; b < sizes.size(); ++b)
     for (int i = 0; i < m * sizes[b]; ++i)
@@ -81,8 +83,32 @@ TEST(FittingCosts, HeadCostJacobianInClosedFormMatchesAutoDiff) {
         HeadCostFunction mine(&f, cruise);
         ceres::AutoDiffCostFunction<HeadCost, ceres::DYNAMIC, kNumParams> autodiff(
             new HeadCost{&f, cruise}, static_cast<int>(f.X.size()));
-        expect_same(mine, autodiff, {p.data()}, "tT=" + std::to_string(tT) + (cruise ? " cruise" : ""));
+        expect_same(mine, autodiff, {p.data()}, false, "tT=" + std::to_string(tT) + (cruise ? " cruise" : ""));
       }
+}
+
+TEST(FittingCosts, HeadCostOnTheFreeParametersIsTheWholeVectorsColumns) {
+  const std::vector<int> free = {kA, kLambda, kT, kPhi0, kOnset, kBurst, kRamp, kX0};  // held: α, b1, b2, scale
+  for (auto p : parameter_sets())
+    for (double tT = -0.4; tT < 2.2; tT += 0.21) {
+      FramePoints f = frame_at(p[kOnset] + tT * p[kT], false);
+      HeadCostFunction whole(&f, false), part(&f, false, p.data(), free);
+      ASSERT_EQ(part.parameter_block_sizes(), std::vector<int32_t>{static_cast<int32_t>(free.size())});
+      std::vector<double> q;
+      for (int i : free) q.push_back(p[i]);
+      const int m = whole.num_residuals(), nf = static_cast<int>(free.size());
+      std::vector<double> r_w(m), r_p(m), j_w(m * kNumParams), j_p(m * nf);
+      const double* pw[] = {p.data()};
+      const double* pp[] = {q.data()};
+      double* jw[] = {j_w.data()};
+      double* jp[] = {j_p.data()};
+      ASSERT_TRUE(whole.Evaluate(pw, r_w.data(), jw));
+      ASSERT_TRUE(part.Evaluate(pp, r_p.data(), jp));
+      for (int i = 0; i < m; ++i) {
+        EXPECT_EQ(r_w[i], r_p[i]);
+        for (int j = 0; j < nf; ++j) EXPECT_EQ(j_w[kNumParams * i + free[j]], j_p[nf * i + j]);
+      }
+    }
 }
 
 }  // namespace
