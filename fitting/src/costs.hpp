@@ -13,6 +13,7 @@
 
 #include "koi/fitting.hpp"
 #include "model.hpp"
+#include "model_gradient.hpp"
 
 namespace koi::fit::detail {
 
@@ -50,11 +51,17 @@ struct WorldCost {
   double k;
   template <typename T>
   bool operator()(const T* p, const T* pose, T* r) const {
+    T hx[64], hy[64];
+    head_frame_points(p, f->X.data(), static_cast<int>(f->X.size()), f->t_s, cruise, hx, hy);
+    place(p, pose, hx, hy, r);
+    return true;
+  }
+  // The residuals of the head-frame midline (hx, hy) placed in the world by pose.
+  template <typename T>
+  void place(const T* p, const T* pose, const T* hx, const T* hy, T* r) const {
     using std::cos;
     using std::sin;
     const int n = static_cast<int>(f->X.size());
-    T hx[64], hy[64];
-    head_frame_points(p, f->X.data(), n, f->t_s, cruise, hx, hy);
     T c = p[kScale] * cos(pose[2]), s = p[kScale] * sin(pose[2]);
     for (int i = 0; i < n; ++i) {
       T ex = pose[0] + c * hx[i] - s * hy[i] - T(f->w[i].x());
@@ -65,7 +72,6 @@ struct WorldCost {
       r[2 * i] = g * ex;
       r[2 * i + 1] = g * ey;
     }
-    return true;
   }
 };
 
@@ -125,6 +131,46 @@ class HeadCostFunction final : public ceres::CostFunction {
   bool cruise_;
   const double* held_;
   std::vector<int> free_;
+};
+
+// WorldCost with the head-frame midline differentiated in closed form
+// (head_frame_points_gradient): forward-mode Jets of 15 through the Simpson integral were most
+// of the joint fit's time. Only the rigid placement (and the robust scaling) runs on Jets, whose
+// placement derivatives are the frame's own.
+class WorldCostFunction final : public ceres::CostFunction {
+ public:
+  explicit WorldCostFunction(const WorldCost& c) : c_(c) {
+    set_num_residuals(2 * static_cast<int>(c.f->X.size()));
+    mutable_parameter_block_sizes()->push_back(kNumParams);
+    mutable_parameter_block_sizes()->push_back(3);
+  }
+  bool Evaluate(double const* const* parameters, double* r, double** jacobians) const override {
+    if (jacobians == nullptr) return c_(parameters[0], parameters[1], r);
+    using J = ceres::Jet<double, kNumParams + 3>;
+    const int n = static_cast<int>(c_.f->X.size());
+    double x[64], y[64], gx[64 * kNumParams], gy[64 * kNumParams];
+    head_frame_points_gradient(parameters[0], c_.f->X.data(), n, c_.f->t_s, c_.cruise, x, y, gx, gy);
+    J p[kNumParams], pose[3], hx[64], hy[64], res[128];
+    for (int j = 0; j < kNumParams; ++j) p[j] = J(parameters[0][j], j);
+    for (int j = 0; j < 3; ++j) pose[j] = J(parameters[1][j], kNumParams + j);
+    for (int i = 0; i < n; ++i) {
+      hx[i] = J(x[i]);
+      hy[i] = J(y[i]);
+      for (int j = 0; j < kNumParams; ++j) hx[i].v[j] = gx[kNumParams * i + j], hy[i].v[j] = gy[kNumParams * i + j];
+    }
+    c_.place(p, pose, hx, hy, res);
+    for (int i = 0; i < 2 * n; ++i) {
+      r[i] = res[i].a;
+      if (jacobians[0])
+        for (int j = 0; j < kNumParams; ++j) jacobians[0][kNumParams * i + j] = res[i].v[j];
+      if (jacobians[1])
+        for (int j = 0; j < 3; ++j) jacobians[1][3 * i + j] = res[i].v[kNumParams + j];
+    }
+    return true;
+  }
+
+ private:
+  WorldCost c_;
 };
 
 }  // namespace koi::fit::detail

@@ -245,9 +245,7 @@ FitResult fit_recording(const Recording& rec, const FitOptions& opt) {
 
   auto solve = [&](Loss loss, double k, ceres::Problem& pb, ceres::Solver::Summary& sum) {
     for (std::size_t f = 0; f < frames.size(); ++f) {
-      auto* cost = new ceres::AutoDiffCostFunction<WorldCost, ceres::DYNAMIC, kNumParams, 3>(
-          new WorldCost{&frames[f], cruise, loss, k}, 2 * static_cast<int>(frames[f].X.size()));
-      pb.AddResidualBlock(cost, nullptr, p.data(), poses[f].data());
+      pb.AddResidualBlock(new WorldCostFunction(WorldCost{&frames[f], cruise, loss, k}), nullptr, p.data(), poses[f].data());
     }
     if (!fixed.empty()) pb.SetManifold(p.data(), new ceres::SubsetManifold(kNumParams, fixed));
     apply_bounds(pb, p.data(), bounds, fixed);

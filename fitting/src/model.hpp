@@ -76,69 +76,6 @@ void lateral(const T* p, const T& X, const T& tT, const T& a2, T& d, T& slope) {
   slope = p[kA] * a2 * (da1 * s - a1 * k * c) + p[kB1] + T(2) * p[kB2] * x;
 }
 
-// a2 and its partial derivatives with respect to the phase time (t − onset)/T, burst_T and
-// ramp_fraction, for the analytic Jacobian of the head-frame offsets. a2 is computed exactly as
-// burst_envelope<double> computes it.
-struct EnvelopeGradient {
-  double a2 = 1.0, d_in = 0.0, d_burst = 0.0, d_ramp = 0.0;
-};
-
-inline EnvelopeGradient burst_envelope_gradient(const double* p, double t_s, bool cruise) {
-  EnvelopeGradient g;
-  if (cruise) return g;
-  g.a2 = 0.0;
-  const double in = (t_s - p[kOnset]) / p[kT];
-  if (in < 0.0 || in > p[kBurst]) return g;
-  const double w = p[kRamp] * p[kBurst] * 0.5;
-  // ramp(x, w) with ∂/∂x and ∂/∂w.
-  auto ramp_d = [w](double x, double& dx, double& dw) {
-    dx = dw = 0.0;
-    if (x <= 0.0) return 0.0;
-    if (x >= w) return 1.0;
-    const double u = x / w;
-    const double du = 30.0 * u * u * (1.0 - u) * (1.0 - u);
-    dx = du / w;
-    dw = -du * u / w;
-    return u * u * u * (10.0 + u * (-15.0 + 6.0 * u));
-  };
-  double r1x, r1w, r2x, r2w;
-  const double r1 = ramp_d(in, r1x, r1w), r2 = ramp_d(p[kBurst] - in, r2x, r2w);
-  g.a2 = r1 * r2;
-  g.d_in = r1x * r2 - r1 * r2x;
-  const double d_w = r1w * r2 + r1 * r2w;
-  g.d_burst = r1 * r2x + d_w * p[kRamp] * 0.5;
-  g.d_ramp = d_w * p[kBurst] * 0.5;
-  return g;
-}
-
-// d(X, t) as lateral<double> computes it, and its gradient grad[kNumParams] with respect to the
-// parameters; tT = phase_time(p, t), e = burst_envelope_gradient(p, t, cruise).
-inline double lateral_gradient(const double* p, double X, double tT, const EnvelopeGradient& e, double* grad) {
-  std::fill(grad, grad + kNumParams, 0.0);
-  const double X0 = p[kX0];
-  if (X <= X0) return 0.0;
-  const double x = X - X0, one = 1.0 - X0;
-  const double norm = one * (one + p[kAlpha]);
-  const double a1 = x * (x + p[kAlpha]) / norm;
-  const double phase = 2 * std::numbers::pi * (tT - X / p[kLambda]) + p[kPhi0];
-  const double s = std::sin(phase), c = std::cos(phase);
-  const double d_phase = p[kA] * a1 * e.a2 * c;
-  const double d_tT = d_phase * (2 * std::numbers::pi) + p[kA] * a1 * s * e.d_in;
-  const double d_a1 = p[kA] * e.a2 * s;
-  grad[kA] = a1 * e.a2 * s;
-  grad[kLambda] = d_phase * (2 * std::numbers::pi) * X / (p[kLambda] * p[kLambda]);
-  grad[kT] = -d_tT * tT / p[kT];
-  grad[kPhi0] = d_phase;
-  grad[kAlpha] = d_a1 * (x - a1 * one) / norm;
-  grad[kOnset] = -d_tT / p[kT];
-  grad[kBurst] = p[kA] * a1 * s * e.d_burst;
-  grad[kRamp] = p[kA] * a1 * s * e.d_ramp;
-  grad[kB1] = x;
-  grad[kB2] = x * x;
-  grad[kX0] = d_a1 * (a1 * (2.0 * one + p[kAlpha]) - (2.0 * x + p[kAlpha])) / norm - p[kB1] - 2.0 * p[kB2] * x;
-  return p[kA] * a1 * e.a2 * s + p[kB1] * x + p[kB2] * x * x;
-}
-
 // Head-frame positions (x, y) = (−ξ(X), −d(X)) at increasing stations X[0..n), with
 // ξ = ∫ √(1 − (∂d/∂X)²) dX by Simpson's rule, one panel per station gap (at most 0.051 L), the
 // integrand at each gap's end reused for the next gap and for d itself. The integral is split

@@ -49,7 +49,7 @@ FramePoints frame_at(double t_s, bool skip_one) {
   return f;
 }
 
-void expect_same(ceres::CostFunction& mine, ceres::CostFunction& autodiff, std::vector<double*> blocks, bool jets,
+void expect_same(ceres::CostFunction& mine, ceres::CostFunction& autodiff, std::vector<double*> blocks, bool exact,
                  const std::string& what) {
   const int m = mine.num_residuals();
   ASSERT_EQ(m, autodiff.num_residuals());
@@ -63,11 +63,14 @@ void expect_same(ceres::CostFunction& mine, ceres::CostFunction& autodiff, std::
   ASSERT_TRUE(autodiff.Evaluate(blocks.data(), r_auto.data(), pa.data()));
   ASSERT_TRUE(mine.Evaluate(blocks.data(), r_plain.data(), nullptr));
   // Ceres' Jets divide by multiplying with the inverse: their values may differ from the plain
-  // double evaluation in the last bit. The closed form gives the double evaluation's residuals,
-  // Jets of any size the Jets' values.
+  // double evaluation in the last bits. The head-frame closed form gives the double evaluation's
+  // residuals exactly (`exact`).
   for (int i = 0; i < m; ++i) {
-    EXPECT_NEAR(r_mine[i], r_auto[i], 1e-15 * (1.0 + std::abs(r_auto[i]))) << what << " residual " << i;
-    EXPECT_EQ(r_mine[i], jets ? r_auto[i] : r_plain[i]) << what << " residual " << i;
+    EXPECT_NEAR(r_mine[i], r_auto[i], 1e-14 * (1.0 + std::abs(r_auto[i]))) << what << " residual " << i;
+    EXPECT_NEAR(r_mine[i], r_plain[i], 1e-14 * (1.0 + std::abs(r_auto[i]))) << what << " residual " << i;
+    if (exact) {
+      EXPECT_EQ(r_mine[i], r_plain[i]) << what << " residual " << i;
+    }
   }
   for (std::size_t b = 0; b < sizes.size(); ++b)
     for (int i = 0; i < m * sizes[b]; ++i)
@@ -83,7 +86,7 @@ TEST(FittingCosts, HeadCostJacobianInClosedFormMatchesAutoDiff) {
         HeadCostFunction mine(&f, cruise);
         ceres::AutoDiffCostFunction<HeadCost, ceres::DYNAMIC, kNumParams> autodiff(
             new HeadCost{&f, cruise}, static_cast<int>(f.X.size()));
-        expect_same(mine, autodiff, {p.data()}, false, "tT=" + std::to_string(tT) + (cruise ? " cruise" : ""));
+        expect_same(mine, autodiff, {p.data()}, true, "tT=" + std::to_string(tT) + (cruise ? " cruise" : ""));
       }
 }
 
@@ -109,6 +112,41 @@ TEST(FittingCosts, HeadCostOnTheFreeParametersIsTheWholeVectorsColumns) {
         for (int j = 0; j < nf; ++j) EXPECT_EQ(j_w[kNumParams * i + free[j]], j_p[nf * i + j]);
       }
     }
+}
+
+TEST(FittingCosts, WorldCostJacobianInClosedFormMatchesAutoDiff) {
+  for (koi::fit::Loss loss : {koi::fit::Loss::none, koi::fit::Loss::huber, koi::fit::Loss::cauchy})
+    for (bool cruise : {false, true})
+      for (auto p : parameter_sets())
+        for (double tT = -0.4; tT < 2.2; tT += 0.13) {
+          FramePoints f = frame_at(p[kOnset] + tT * p[kT], tT > 1.0);
+          double pose[3] = {0.01, -0.02, 0.3 + tT};
+          WorldCost c{&f, cruise, loss, 0.02};
+          WorldCostFunction mine(c);
+          ceres::AutoDiffCostFunction<WorldCost, ceres::DYNAMIC, kNumParams, 3> autodiff(
+              new WorldCost(c), 2 * static_cast<int>(f.X.size()));
+          expect_same(mine, autodiff, {p.data(), pose}, false, "tT=" + std::to_string(tT) + (cruise ? " cruise" : ""));
+        }
+}
+
+// Stations that do not start at the snout and a long gap (several panels, one split at X0).
+TEST(FittingCosts, WorldCostJacobianWithGapsAndMissingSnout) {
+  for (auto p : parameter_sets()) {
+    FramePoints f;
+    f.t_s = p[kOnset] + 0.6 * p[kT];
+    for (double X : {0.1, 0.15, 0.45, 0.5, 0.55, 0.8, 1.0}) {
+      f.X.push_back(X);
+      f.w.push_back(koi::Vec2(0.3 - X, 0.01 * X));
+      f.station.push_back(static_cast<int>(f.X.size()) - 1);
+      f.weight.push_back(1.0);
+      f.d.push_back(0.0);
+    }
+    double pose[3] = {0.01, -0.02, 0.3};
+    WorldCost c{&f, false, koi::fit::Loss::none, 0.0};
+    WorldCostFunction mine(c);
+    ceres::AutoDiffCostFunction<WorldCost, ceres::DYNAMIC, kNumParams, 3> autodiff(new WorldCost(c), 2 * static_cast<int>(f.X.size()));
+    expect_same(mine, autodiff, {p.data(), pose}, false, "gaps");
+  }
 }
 
 }  // namespace
