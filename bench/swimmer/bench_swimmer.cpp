@@ -62,7 +62,8 @@ void BM_CoupledStep(benchmark::State& st) {
 }
 // Args: cells per L, threads, penalize-project passes (koi simulate: 2).
 BENCHMARK(BM_CoupledStep)
-    ->Args({64, 1, 2})->Args({128, 1, 1})->Args({128, 1, 2})->Args({192, 1, 2})->Args({192, 2, 2})
+    ->Args({64, 1, 2})->Args({128, 1, 1})->Args({128, 1, 2})->Args({192, 1, 2})->Args({192, 1, 4})
+    ->Args({192, 2, 2})
     ->Unit(benchmark::kMillisecond);
 
 }  // namespace
