@@ -35,7 +35,7 @@ inline EnvelopeGradient burst_envelope_gradient(const double* p, double t_s, boo
     const double du = 30.0 * u * u * (1.0 - u) * (1.0 - u);
     dx = du / w;
     dw = -du * u / w;
-    return u * u * u * (10.0 + u * (-15.0 + 6.0 * u));
+    return ramp(x, w);
   };
   double r1x, r1w, r2x, r2w;
   const double r1 = ramp_d(in, r1x, r1w), r2 = ramp_d(p[kBurst] - in, r2x, r2w);
