@@ -66,11 +66,15 @@ PoissonSolver::PoissonSolver(int nx, int ny, double h, Side left, Side right, Si
   Axis ax = make_axis(nx, left, right), ay = make_axis(ny, bottom, top);
   const bool y_periodic = bottom == Side::periodic;
   const bool singular = !is_dirichlet(left) && !is_dirichlet(right) && !is_dirichlet(bottom) && !is_dirichlet(top);
-  const bool tridiagonal = !force_2d && !y_periodic && !singular;
+  const bool tridiagonal = !force_2d && !y_periodic;
   if (tridiagonal) {
     // Mode k: φ_{j+1} + (λ_k − 2) φ_j + φ_{j−1} = h² f̂_j, with the ghost φ_{−1} = ∓φ_0 of a
     // Dirichlet (−) or Neumann (+) end. Every row is diagonally dominant, strictly at a
-    // Dirichlet end or where λ_k < 0, so elimination without pivoting is stable.
+    // Dirichlet end or where λ_k < 0, so elimination without pivoting is stable. The one
+    // exception is mode 0 of a singular problem (λ_0 = 0, Neumann at both ends in y): its last
+    // pivot is zero, so solve() removes that mode's mean, pins φ_{ny−1} and removes the mean
+    // again, which gives the zero-mean solution the 2D transform gives.
+    singular_ = singular;
     thomas_.resize(static_cast<size_t>(nx) * ny);
     rhs_scale_ = h * h / ax.normalization;
     for (int i = 0; i < nx; ++i) {
@@ -79,7 +83,7 @@ PoissonSolver::PoissonSolver(int nx, int ny, double h, Side left, Side right, Si
         double b = ax.eigenvalue[i] - 2.0;
         if (j == 0) b += is_dirichlet(bottom) ? -1.0 : 1.0;
         if (j == ny - 1) b += is_dirichlet(top) ? -1.0 : 1.0;
-        const double m = 1.0 / (b - c_prev);
+        const double m = singular && i == 0 && j == ny - 1 ? 0.0 : 1.0 / (b - c_prev);
         thomas_[static_cast<size_t>(j) * nx + i] = m;
         c_prev = m;  // off-diagonals are 1: c'_j = 1 · m_j
       }
@@ -130,6 +134,15 @@ void PoissonSolver::solve(double* data) {
     const int nx = nx_, ny = ny_;
     const double* m = thomas_.data();
     const double scale = rhs_scale_;
+    // Mode 0 is column i = 0; its mean over j is the right-hand side's mean, which a singular
+    // problem cannot satisfy and the 2D transform drops.
+    auto remove_mode0_mean = [&] {
+      double mean = 0.0;
+      for (int j = 0; j < ny; ++j) mean += data[static_cast<size_t>(j) * nx];
+      mean /= ny;
+      for (int j = 0; j < ny; ++j) data[static_cast<size_t>(j) * nx] -= mean;
+    };
+    if (singular_) remove_mode0_mean();
     constexpr int kBlock = 64;
 #pragma omp parallel for schedule(static)
     for (int i0 = 0; i0 < nx; i0 += kBlock) {
@@ -148,6 +161,7 @@ void PoissonSolver::solve(double* data) {
         for (int i = i0; i < i1; ++i) row[i] -= mj[i] * next[i];
       }
     }
+    if (singular_) remove_mode0_mean();
   }
   fftw_execute_r2r(backward_, data, data);
 }

@@ -1,7 +1,7 @@
 // Direct solve of the 5-point Poisson equation on cell centres with FFTW real-to-real
 // transforms: each direction is periodic (R2HC), Neumann (DCT), Dirichlet at the faces (DST) or
 // mixed (DCT-IV / DST-IV), which diagonalizes exactly the discrete operator the projection uses.
-// When y is not periodic and the problem is not singular, only x is transformed and each x mode
+// When y is not periodic, only x is transformed and each x mode
 // is a tridiagonal system in y, solved directly (Thomas): the same operator, about 3× faster
 // than the 2D transform, whose strided y pass is cache-unfriendly (docs/benchmarks.md).
 #pragma once
@@ -37,6 +37,7 @@ class PoissonSolver {
   // Transform in x, tridiagonal in y: per mode k and row j the Thomas factor 1/(b_j − c'_{j−1}).
   std::vector<double> thomas_;
   double rhs_scale_ = 1.0;  // h² / normalization of the x transform
+  bool singular_ = false;   // all sides Neumann or periodic: mode 0 is solved up to a constant
   fftw_plan forward_ = nullptr, backward_ = nullptr;
 };
 

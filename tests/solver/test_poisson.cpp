@@ -66,7 +66,8 @@ TEST(SolverPoisson, BothPathsInvertTheDiscreteOperatorForEverySide) {
       {"outflow left/right, inflow bottom/top", {O, O, I, I}},
       {"periodic x, outflow y", {P, P, O, I}},
       {"periodic everywhere (Taylor-Green)", {P, P, P, P}},
-      {"inflow everywhere (singular)", {I, I, I, I}},
+      {"inflow everywhere (singular; the fish in a closed window)", {I, I, I, I}},
+      {"periodic x, inflow y (singular)", {P, P, I, I}},
   };
   const int nx = 48, ny = 36;
   const double h = 0.01;
@@ -82,7 +83,7 @@ TEST(SolverPoisson, BothPathsInvertTheDiscreteOperatorForEverySide) {
     std::vector<double> by_path[2];
     for (int force_2d = 0; force_2d < 2; ++force_2d) {
       PoissonSolver ps(nx, ny, h, c.s[0], c.s[1], c.s[2], c.s[3], force_2d == 1);
-      const bool expect_tridiagonal = !force_2d && c.s[2] != P && !singular;
+      const bool expect_tridiagonal = !force_2d && c.s[2] != P;
       EXPECT_EQ(ps.tridiagonal_in_y(), expect_tridiagonal);
       std::copy(rhs.begin(), rhs.end(), ps.buffer());
       ps.solve(ps.buffer());
@@ -90,7 +91,7 @@ TEST(SolverPoisson, BothPathsInvertTheDiscreteOperatorForEverySide) {
       EXPECT_LT(max_residual(phi, rhs, nx, ny, h, c.s, singular), 1e-10 * scale) << "force_2d " << force_2d;
       by_path[force_2d] = phi;
     }
-    if (!singular && c.s[2] != P) {
+    if (c.s[2] != P) {  // both paths ran: the same solution, the zero-mean one if singular
       double diff = 0.0, size = 0.0;
       for (size_t k = 0; k < rhs.size(); ++k) {
         diff = std::max(diff, std::abs(by_path[0][k] - by_path[1][k]));
