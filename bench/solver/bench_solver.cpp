@@ -1,10 +1,15 @@
-// Cost of one solver step per grid cell (ns), open window with one cylinder, and wall time per
-// convective time D/U of the Re = 100 cylinder. Results: docs/benchmarks.md.
+// Cost of one solver step per grid cell (ns), open window with one cylinder, wall time per
+// convective time D/U of the Re = 100 cylinder, and one Poisson solve for the fish window's
+// sides by each path. Results: docs/benchmarks.md.
+#include <algorithm>
 #include <memory>
+#include <random>
+#include <vector>
 
 #include <benchmark/benchmark.h>
 
 #include "koi/solver.hpp"
+#include "poisson.hpp"
 
 using namespace koi::solver;
 
@@ -46,6 +51,25 @@ void BM_CylinderConvectiveTime(benchmark::State& state) {
   state.counters["cells"] = 700.0 * n * n;
 }
 BENCHMARK(BM_CylinderConvectiveTime)->Arg(16)->Arg(32)->Unit(benchmark::kSecond)->UseRealTime()->Iterations(1);
+
+// One pressure solve in the HT window at 192 cells/L (768 × 384): arg 0 open (outflow sides),
+// 1 closed (inflow sides, singular) on the tridiagonal path, 2 closed by the 2D transform.
+void BM_PoissonSolve(benchmark::State& state) {
+  const int kind = static_cast<int>(state.range(0)), nx = 768, ny = 384;
+  const Side s = kind == 0 ? Side::outflow : Side::inflow;
+  PoissonSolver ps(nx, ny, 1.0 / 192, s, s, s, s, kind == 2);
+  std::vector<double> rhs(static_cast<size_t>(nx) * ny);
+  std::mt19937 rng(1);
+  std::normal_distribution<double> n01;
+  for (double& r : rhs) r = n01(rng);
+  for (auto _ : state) {
+    std::copy(rhs.begin(), rhs.end(), ps.buffer());
+    ps.solve(ps.buffer());
+    benchmark::DoNotOptimize(ps.buffer()[0]);
+  }
+  state.SetLabel(kind == 0 ? "open, tridiagonal" : kind == 1 ? "closed, tridiagonal" : "closed, 2D transform");
+}
+BENCHMARK(BM_PoissonSolve)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 
