@@ -17,6 +17,7 @@ void register_simulate(CLI::App& app) {
     std::vector<double> phases;
     double reynolds = 0.0;
     bool check_only = false;
+    std::string far_field;  // empty: the case's
   };
   auto args = std::make_shared<Args>();
   auto* cmd = app.add_subcommand("simulate", "Simulate the self-propelled fish of a case (burst-and-coast or cruising)");
@@ -50,6 +51,9 @@ void register_simulate(CLI::App& app) {
                   "Penalize -> project repetitions per time-step stage; each shrinks the body's slip, a first-order time error (docs/swimmer.md, \"Passes\")")
       ->capture_default_str()
       ->check(CLI::Range(1, 16));
+  cmd->add_option("--far-field", args->far_field,
+                  "The window's sides: open (outflow: vortices and momentum leave) or closed (fluid held at rest there: zero net momentum; docs/swimmer.md, \"The far field\"); default: the case's simulation.far_field, else open")
+      ->check(CLI::IsMember({"open", "closed"}));
   cmd->add_option("--cfl", args->o.cfl, "CFL number of the adaptive time step (dimensionless)")->capture_default_str()->check(CLI::Range(0.01, 1.0));
   cmd->add_option("--snapshot-phases", args->phases, "Vorticity PNG+VTK snapshots at these times after the start of the reported cycle, units of T (default 0,0.3,0.75,1)")
       ->delimiter(',');
@@ -61,6 +65,8 @@ void register_simulate(CLI::App& app) {
   cmd->add_option("--threads", args->o.threads, "OpenMP threads (0: all cores)")->capture_default_str()->check(CLI::Range(0, 1024));
   cmd->add_flag("--check", args->check_only, "Only check the case's parameters and exit");
   cmd->callback([args] {
+    if (args->far_field == "closed") args->o.far_field = swimmer::FarField::closed;
+    if (args->far_field == "open") args->o.far_field = swimmer::FarField::open;
     Case c = read_case(args->case_path);
     if (args->reynolds > 0) c.simulation.reynolds = args->reynolds;
     if (!args->phases.empty()) args->o.snapshot_phases_T = args->phases;

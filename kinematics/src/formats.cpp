@@ -217,6 +217,9 @@ Case case_from_json(const json& j, const std::string& source) {
     c.simulation.periodic_tolerance = s.non_negative("periodic_tolerance", 0);
     if (c.simulation.periodic_tolerance >= 0.5)
       s.fail("periodic_tolerance", "must be a fraction below 0.5 (got " + Reader::fmt(c.simulation.periodic_tolerance) + ")");
+    c.simulation.far_field = s.string("far_field", "");
+    if (!c.simulation.far_field.empty() && c.simulation.far_field != "open" && c.simulation.far_field != "closed")
+      s.fail("far_field", "must be \"open\" or \"closed\" (got \"" + c.simulation.far_field + "\")");
   }
   if (r.has("provenance")) c.provenance = j.at("provenance");
   for (const auto& [key, value] : j.items())
@@ -244,6 +247,7 @@ json case_to_json(const Case& c) {
   // Written only when set, so that cases without them read and write back unchanged.
   if (c.simulation.periodic_tolerance > 0) j["simulation"]["periodic_tolerance"] = c.simulation.periodic_tolerance;
   if (c.simulation.domain_height_L > 0) j["simulation"]["domain_height_L"] = c.simulation.domain_height_L;
+  if (!c.simulation.far_field.empty()) j["simulation"]["far_field"] = c.simulation.far_field;
   for (const auto& [key, value] : c.extra.items()) j[key] = value;
   return j;
 }

@@ -34,6 +34,7 @@ struct Setup {
   int cells = 0, cycles = 0, max_cycles = 0;
   double domain_L = 0, domain_h_L = 0, reynolds = 0, cycle_T = 0, onset_T = 0, end_T = 0, report_T = 0;
   double periodic_tolerance = 0;
+  FarField far_field = FarField::open;
   std::string fingerprint;
 };
 
@@ -203,6 +204,7 @@ SimulateResult simulate(const Case& c, const std::string& case_path, const Simul
   s.periodic_tolerance = o.periodic_tolerance >= 0 ? o.periodic_tolerance : c.simulation.periodic_tolerance;
   if (!(s.periodic_tolerance < 0.5))
     throw std::runtime_error(case_path + ": the periodic tolerance must be a fraction below 0.5");
+  s.far_field = o.far_field ? *o.far_field : (c.simulation.far_field == "closed" ? FarField::closed : FarField::open);
   s.onset_T = c.kinematics.burst_envelope.onset_T;
   s.end_T = s.onset_T + s.cycles * s.cycle_T;
   s.report_T = s.end_T - s.cycle_T;
@@ -231,6 +233,9 @@ SimulateResult simulate(const Case& c, const std::string& case_path, const Simul
     fp["koi_simulate"].push_back({"edge_width_cells", o.edge_width_cells});
     // Appended only when not the long-standing two, so earlier folders still resume.
     if (o.penalization_passes != 2) fp["koi_simulate"].push_back({"penalization_passes", o.penalization_passes});
+    // The far field goes into the fingerprint only when closed, so earlier open folders still resume.
+    fp["simulation"].erase("far_field");
+    if (s.far_field == FarField::closed) fp["koi_simulate"].push_back({"far_field", "closed"});
     s.fingerprint = std::to_string(std::hash<std::string>{}(fp.dump()));
   }
   fs::create_directories(dir);
@@ -253,6 +258,7 @@ SimulateResult simulate(const Case& c, const std::string& case_path, const Simul
   cfg.kinematic_viscosity_m2_s = L * L / (s.reynolds * T);
   cfg.cfl = o.cfl;
   cfg.follow_body = 0;
+  if (s.far_field == FarField::closed) cfg.sides.fill(solver::Side::inflow);  // free stream 0: at rest
   use_fish_penalization(cfg, o.edge_width_cells, o.penalization_passes);
   {
     // The solver's CFL bound sees the fluid and the rigid body motion only; a fish starting
@@ -505,6 +511,7 @@ SimulateResult simulate(const Case& c, const std::string& case_path, const Simul
               {"reynolds", s.reynolds},
               {"cells_per_length", s.cells},
               {"edge_width_cells", o.edge_width_cells}, {"penalization_passes", o.penalization_passes},
+              {"far_field", s.far_field == FarField::closed ? "closed" : "open"},
               {"grid", {cfg.nx, cfg.ny}},
               {"domain_L", {cfg.nx * cfg.h_m / L, cfg.ny * cfg.h_m / L}},
               {"cycles", s.cycles},

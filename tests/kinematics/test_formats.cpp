@@ -40,10 +40,12 @@ TEST(CaseFormat, RoundTrip) {
   c.kinematics.bend.quadratic_L = 0.03;
   c.extra["fit"] = {{"rms_residual_L", 0.001}};
   c.simulation.periodic_tolerance = 0.01;
+  c.simulation.far_field = "closed";
   write_case(c, tmp.file("c.json"));
   Case d = read_case(tmp.file("c.json"));
   EXPECT_EQ(case_to_json(c), case_to_json(d));
   EXPECT_DOUBLE_EQ(d.simulation.periodic_tolerance, 0.01);
+  EXPECT_EQ(d.simulation.far_field, "closed");
   EXPECT_EQ(case_to_json(d)["format"], "koi.fit/1");
 }
 
@@ -94,7 +96,9 @@ INSTANTIATE_TEST_SUITE_P(
                       BadCase{"/fluid/viscosity_Pa_s", 0.0, "fluid.viscosity_Pa_s must be > 0"},
                       BadCase{"/kinematics", nullptr, "kinematics is missing"},
                       BadCase{"/simulation/periodic_tolerance", 0.5, "simulation.periodic_tolerance must be a fraction below 0.5"},
-                      BadCase{"/simulation/periodic_tolerance", -0.01, "simulation.periodic_tolerance must be >= 0"}));
+                      BadCase{"/simulation/periodic_tolerance", -0.01, "simulation.periodic_tolerance must be >= 0"},
+                      BadCase{"/simulation/far_field", "shut", "simulation.far_field must be \"open\" or \"closed\""},
+                      BadCase{"/simulation/far_field", 1, "simulation.far_field must be a string"}));
 
 TEST(CaseFormat, MalformedJsonAndMissingFile) {
   TempDir tmp;

@@ -38,7 +38,7 @@ std::string slurp(const std::string& path) {
 struct Row {
   double cycle_t_T, speed, turning_deg, omega, C_M;
   int cycle;
-  double u, v, heading_deg, C_T, C_Tp, C_Tf, area, dt, C_L, inertia, t_T, area_y;
+  double u, v, heading_deg, C_T, C_Tp, C_Tf, area, dt, C_L, inertia, t_T, area_y, drift, a2;
 };
 std::vector<Row> read_rows(const std::string& path) {
   std::ifstream in(path);
@@ -51,7 +51,7 @@ std::vector<Row> read_rows(const std::string& path) {
     std::string cell;
     while (std::getline(ss, cell, ',')) v.push_back(std::stod(cell));
     rows.push_back({v[15], v[5], v[7], v[16], v[12], static_cast<int>(v[14]), v[3], v[4], v[6], v[8], v[9],
-                    v[10], v[19], v[21], v[11], v[27], v[0], v[29]});
+                    v[10], v[19], v[21], v[11], v[27], v[0], v[29], v[28], v[18]});
   }
   return rows;
 }
@@ -245,6 +245,47 @@ TEST(SwimmerSimulate, StopsAtThePeriodicState) {
   EXPECT_TRUE(again.resumed);
   EXPECT_EQ(again.cycles, r.cycles);
   fs::remove_all(dir);
+}
+
+// A closed window (fluid held at rest at all four sides) holds no net momentum: whatever the
+// fish does, the fluid carries exactly the opposite of the body's momentum (docs/swimmer.md,
+// "The far field"). In the coast the body is rigid and its momentum is (A_x u, A_y v), so the
+// window's drift must be the displacement flow −(A_x u, A_y v)·ê / (window − A). (In the burst the
+// deformation's share of the momentum on the grid is not exactly zero, so the test reads the
+// coast.) The open window lets momentum leave; there the two differ.
+TEST(SwimmerSimulate, ClosedFarFieldHoldsNoNetMomentum) {
+  auto [c, o] = short_cycles();
+  o.cycles = 3;
+  o.snapshot_phases_T = {};
+  double open_gap = 0.0;
+  for (FarField far : {FarField::closed, FarField::open}) {
+    o.far_field = far;
+    const std::string dir = temp_dir(far == FarField::closed ? "closed" : "open");
+    ASSERT_TRUE(simulate(c, "ht.json", o, dir).finished);
+    const auto rows = read_rows(dir + "/timeseries.csv");
+    const double window_L2 = o.domain_length_L * o.domain_height_L;
+    double worst = 0.0, body = 0.0;
+    for (const auto& x : rows) {
+      if (x.a2 != 0.0) continue;
+      const double th = x.heading_deg * std::numbers::pi / 180.0;
+      const double p_body = x.area * x.u * std::cos(th) + x.area_y * x.v * std::sin(th);
+      const double p_fluid = x.drift * (window_L2 - x.area);
+      worst = std::max(worst, std::abs(p_fluid + p_body));
+      body = std::max(body, std::abs(p_body));
+    }
+    ASSERT_GT(body, 1e-4);
+    if (far == FarField::closed) {
+      EXPECT_LT(worst, 1e-6 * body) << worst / body;  // timeseries.csv holds 9 digits
+      // Resuming this folder with the other far field would mix two problems: refused.
+      SimulateOptions other = o;
+      other.far_field = FarField::open;
+      EXPECT_NE(error_of([&] { simulate(c, "ht.json", other, dir); }).find("checkpoint"), std::string::npos);
+    } else {
+      open_gap = worst / body;
+    }
+    fs::remove_all(dir);
+  }
+  EXPECT_GT(open_gap, 1e-3) << "the open window should not be bound to zero momentum";
 }
 
 // A quarter turn of the whole problem maps the staggered grid onto itself (u faces onto v

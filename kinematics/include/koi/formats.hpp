@@ -32,6 +32,8 @@ struct SimulationSettings {
   // > 0: stop once the cycle-averaged speed has changed by less than this fraction over each of
   // the last two cycles (the periodic state); `cycles` is then the most that are run.
   double periodic_tolerance = 0.0;
+  // The window's sides: "open" (outflow) or "closed" (fluid held at rest); empty: open.
+  std::string far_field;
 };
 
 // "koi.case/1": one swimmer. A fit ("koi.fit/1") is a case plus a "fit" object; read_case

@@ -7,6 +7,7 @@
 
 #include <atomic>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -168,6 +169,13 @@ struct CycleAverages {
 };
 CycleAverages cycle_averages(const std::vector<StepRecord>& records, double t0_T, double t1_T);
 
+// What the window's four sides do (docs/swimmer.md, "The far field").
+//  open:   outflow sides (zero-gradient velocity, zero pressure): vortices leave, but so can
+//          the wake's momentum, and the window's fluid may drift along with a fish over many cycles.
+//  closed: the fluid at the sides held at rest (no flow through them): the window holds exactly
+//          zero net momentum, as fluid at rest far away does, at the cost of confinement.
+enum class FarField { open, closed };
+
 // `koi simulate`.
 struct SimulateOptions {
   int cells_per_length = 0;       // 0: the case's value, else kDefaultCellsPerLength
@@ -183,6 +191,7 @@ struct SimulateOptions {
   double cfl = 0.4;
   double edge_width_cells = kDefaultEdgeWidthCells;  // see kDefaultEdgeWidthCells
   int penalization_passes = kDefaultPenalizationPasses;  // 1..16, see kDefaultPenalizationPasses
+  std::optional<FarField> far_field;  // unset: the case's simulation.far_field, else open
   std::vector<double> snapshot_phases_T{0.0, 0.3, 0.75, 1.0};  // relative to the reported cycle
   double midline_every_T = 0.05;   // world midline output interval
   double checkpoint_every_T = 0.25;
