@@ -1,7 +1,9 @@
 // The window that follows a body: shifting by whole cells keeps the flow where it was in space,
 // and a cylinder towed through fluid at rest feels the same drag whether the window follows it
 // or stays put around its whole path.
+#include <algorithm>
 #include <cmath>
+#include <numbers>
 
 #include <gtest/gtest.h>
 
@@ -74,4 +76,31 @@ TEST(Window, TotalMomentum) {
     return Vec2(-x.y(), x.x()) * std::exp(-2.0 * r2);
   });
   EXPECT_LT(sim.total_momentum_m3_per_s().norm(), 1e-3 * 0.3 * 32);
+}
+
+// A window with inflow sides at zero free stream (fluid held at rest: koi simulate's closed far
+// field) holds exactly zero net momentum, ∑u dA over the faces, because the field is
+// divergence-free with no flow through the sides; following the towed cylinder keeps it so.
+// With outflow sides the wake's momentum is not bound.
+TEST(Window, ClosedWindowHoldsNoNetMomentum) {
+  const double h = 1.0 / 16;
+  const double scale = std::numbers::pi * 0.25;  // the cylinder's own momentum: area × 1 m/s
+  double open_momentum = 0.0, closed_worst = 0.0;
+  for (Side side : {Side::inflow, Side::outflow}) {
+    SolverConfig c = open_box(96, 96, h, Vec2(-3, -3));
+    c.sides.fill(side);
+    c.follow_body = 0;
+    Simulation sim(c);
+    sim.add_body(towed(0.0));
+    while (sim.time_s() < 2.0) {
+      sim.step();
+      const double p = sim.total_momentum_m3_per_s().norm();
+      if (side == Side::inflow) closed_worst = std::max(closed_worst, p);
+      else open_momentum = p;
+    }
+    if (side == Side::inflow) EXPECT_GT(sim.origin_m().x(), -3 + 1.5) << "the window should have followed";
+  }
+  EXPECT_LT(closed_worst, 1e-10 * scale);  // measured 6e-14 m³/s
+  // Measured 3.6 m³/s with outflow sides, 4.6 times the cylinder's own.
+  EXPECT_GT(open_momentum, 1e-2 * scale);
 }
