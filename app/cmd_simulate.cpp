@@ -65,8 +65,7 @@ void register_simulate(CLI::App& app) {
   cmd->add_option("--threads", args->o.threads, "OpenMP threads (0: all cores)")->capture_default_str()->check(CLI::Range(0, 1024));
   cmd->add_flag("--check", args->check_only, "Only check the case's parameters and exit");
   cmd->callback([args] {
-    if (args->far_field == "closed") args->o.far_field = swimmer::FarField::closed;
-    if (args->far_field == "open") args->o.far_field = swimmer::FarField::open;
+    args->o.far_field = swimmer::far_field_from_name(args->far_field);  // empty: the case's
     Case c = read_case(args->case_path);
     if (args->reynolds > 0) c.simulation.reynolds = args->reynolds;
     if (!args->phases.empty()) args->o.snapshot_phases_T = args->phases;

@@ -204,7 +204,7 @@ SimulateResult simulate(const Case& c, const std::string& case_path, const Simul
   s.periodic_tolerance = o.periodic_tolerance >= 0 ? o.periodic_tolerance : c.simulation.periodic_tolerance;
   if (!(s.periodic_tolerance < 0.5))
     throw std::runtime_error(case_path + ": the periodic tolerance must be a fraction below 0.5");
-  s.far_field = o.far_field ? *o.far_field : (c.simulation.far_field == "closed" ? FarField::closed : FarField::open);
+  s.far_field = o.far_field.value_or(far_field_from_name(c.simulation.far_field).value_or(FarField::open));
   s.onset_T = c.kinematics.burst_envelope.onset_T;
   s.end_T = s.onset_T + s.cycles * s.cycle_T;
   s.report_T = s.end_T - s.cycle_T;
@@ -235,7 +235,7 @@ SimulateResult simulate(const Case& c, const std::string& case_path, const Simul
     if (o.penalization_passes != 2) fp["koi_simulate"].push_back({"penalization_passes", o.penalization_passes});
     // The far field goes into the fingerprint only when closed, so earlier open folders still resume.
     fp["simulation"].erase("far_field");
-    if (s.far_field == FarField::closed) fp["koi_simulate"].push_back({"far_field", "closed"});
+    if (s.far_field == FarField::closed) fp["koi_simulate"].push_back({"far_field", far_field_name(s.far_field)});
     s.fingerprint = std::to_string(std::hash<std::string>{}(fp.dump()));
   }
   fs::create_directories(dir);
@@ -511,7 +511,7 @@ SimulateResult simulate(const Case& c, const std::string& case_path, const Simul
               {"reynolds", s.reynolds},
               {"cells_per_length", s.cells},
               {"edge_width_cells", o.edge_width_cells}, {"penalization_passes", o.penalization_passes},
-              {"far_field", s.far_field == FarField::closed ? "closed" : "open"},
+              {"far_field", far_field_name(s.far_field)},
               {"grid", {cfg.nx, cfg.ny}},
               {"domain_L", {cfg.nx * cfg.h_m / L, cfg.ny * cfg.h_m / L}},
               {"cycles", s.cycles},

@@ -175,6 +175,13 @@ CycleAverages cycle_averages(const std::vector<StepRecord>& records, double t0_T
 //  closed: the fluid at the sides held at rest (no flow through them): the window holds exactly
 //          zero net momentum, as fluid at rest far away does, at the cost of confinement.
 enum class FarField { open, closed };
+// The names cases, `--far-field` and result.json use; nullopt for any other (the empty name too).
+inline const char* far_field_name(FarField f) { return f == FarField::closed ? "closed" : "open"; }
+inline std::optional<FarField> far_field_from_name(const std::string& name) {
+  if (name == "open") return FarField::open;
+  if (name == "closed") return FarField::closed;
+  return std::nullopt;
+}
 
 // `koi simulate`.
 struct SimulateOptions {
