@@ -41,6 +41,12 @@ void register_fit(CLI::App& app) {
   cmd->add_option("--units-per-m", a->units_per_m, "Scale of unit-less x/y columns, units per metre")->check(CLI::PositiveNumber);
   cmd->add_option("--min-likelihood", a->read.min_likelihood, "DeepLabCut/SLEAP points below this score are missing (0..1)")
       ->capture_default_str()->check(CLI::Range(0.0, 1.0));
+  cmd->add_option("--parts", a->read.parts,
+                  "DeepLabCut/SLEAP: the body parts that make the midline, snout to tail, comma-separated as the file\n"
+                  "spells them; a+b is the midpoint of a and b (default: koi.parts.json beside the data, else the\n"
+                  "chain the part names make clear, else an error listing the parts)")
+      ->delimiter(',');
+  cmd->add_option("--track", a->read.track, "Multi-animal files: the track / individual to fit, by name or index");
   cmd->add_option("--points", a->points, "Expected points per midline (error if the file has another number; 0 = any)")
       ->check(CLI::NonNegativeNumber);
   cmd->add_option("--X0", a->X0, "Hold the rigid-head length X0 fixed at this value, units of L (default: fitted)")

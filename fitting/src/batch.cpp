@@ -2,6 +2,8 @@
 // written atomically when it finishes (<bout>.fit.json, or <bout>.failed.json with the reason),
 // so a killed batch loses nothing and a re-run skips what exists.
 #include <algorithm>
+#include <cctype>
+#include <cmath>
 #include <filesystem>
 #include <mutex>
 #include <set>
@@ -45,6 +47,11 @@ std::string fmt(const json& v) {
 
 std::string summary_row(const BatchOptions& o, const BoutJob& job) {
   std::string row = csv_safe(job.bout) + ",";
+  // Columns after mean_speed_L_per_s: status_reason, input, format, spectrum_T_s.
+  auto tail = [&](const std::string& reason, const std::string& format, const std::string& spectrum) {
+    return "," + csv_safe(reason) + "," + csv_safe(job.input) + "," + csv_safe(format) + "," + spectrum;
+  };
+  const std::string empty_values = ",,,,,,,,,,,,";  // mode .. mean_speed_L_per_s
   try {
     if (fs::exists(fit_path(o, job))) {
       json j = json::parse(read_file(fit_path(o, job)));
@@ -52,22 +59,24 @@ std::string summary_row(const BatchOptions& o, const BoutJob& job) {
       const json& p = f.at("parameters");
       auto val = [&](const char* n) { return p.contains(n) ? fmt(p[n]["value"]) : std::string(); };
       auto se = [&](const char* n) { return p.contains(n) ? fmt(p[n]["se"]) : std::string(); };
-      std::string status = f.value("status", "ok");
-      row += csv_safe(status == "ok" ? status : status + ": " + f.value("message", "")) + "," + f.value("mode", "") + ",";
+      std::string reasons;
+      for (const auto& r : f.value("status_reasons", json::array())) reasons += (reasons.empty() ? "" : "; ") + r.get<std::string>();
+      row += csv_safe(f.value("status", "failed")) + "," + f.value("mode", "") + ",";
       row += val("A_max_L") + "," + se("A_max_L") + "," + val("lambda_L") + "," + se("lambda_L") + "," + val("T_s") + "," +
              se("T_s") + "," + val("phi0_rad") + "," + se("phi0_rad") + "," + val("X0_L") + ",";
       row += fmt(f["residuals"]["rms_L"]) + "," + fmt(f["whole_body"]["turning_deg"]) + "," +
              fmt(f["whole_body"]["mean_speed_L_per_s"]);
-      return row;
+      const json input = f.value("input", json::object());
+      return row + tail(reasons, input.value("format", ""), fmt(f.value("spectrum_T_s", json())));
     }
     if (fs::exists(failed_path(o, job))) {
       json j = json::parse(read_file(failed_path(o, job)));
-      return row + csv_safe(j.value("status", "failed")) + ",,,,,,,,,,,,,";
+      return row + "failed" + empty_values + tail(j.value("reason", j.value("status", "")), "", "");
     }
   } catch (const std::exception& e) {
-    return row + csv_safe(std::string("unreadable result: ") + e.what()) + ",,,,,,,,,,,,,";
+    return row + "failed" + empty_values + tail(std::string("unreadable result: ") + e.what(), "", "");
   }
-  return row + "not run,,,,,,,,,,,,,";
+  return row + "not run" + empty_values + tail("", "", "");
 }
 }  // namespace
 
@@ -93,6 +102,26 @@ std::vector<BoutJob> read_manifest(const std::string& path) {
     } else if (e.is_object() && (e.contains("input") || e.contains("file"))) {
       b.input = e.value("input", e.value("file", ""));
       b.bout = e.value("bout", "");
+      auto positive = [&](const char* k) {
+        if (!e.contains(k)) return 0.0;
+        if (!e[k].is_number() || !(e[k].get<double>() > 0) || !std::isfinite(e[k].get<double>()))
+          throw FitError(path + ": entry " + std::to_string(i) + ": \"" + k + "\" must be a positive number");
+        return e[k].get<double>();
+      };
+      b.fps = positive("fps");
+      b.px_per_m = positive("px_per_m");
+      b.length_m = positive("length_m");
+      try {
+        if (e.contains("parts")) b.parts = e["parts"].get<std::vector<std::string>>();
+        b.track = e.contains("track") ? (e["track"].is_number_integer() ? std::to_string(e["track"].get<int>())
+                                                                          : e["track"].get<std::string>())
+                                      : "";
+        b.mode = e.value("mode", "");
+      } catch (const json::exception&) {
+        throw FitError(path + ": entry " + std::to_string(i) + ": parts must be a list of names, track a name or index, mode a name");
+      }
+      if (!b.mode.empty() && b.mode != "auto" && b.mode != "cruise" && b.mode != "burst")
+        throw FitError(path + ": entry " + std::to_string(i) + ": mode must be auto, cruise or burst");
     } else {
       throw FitError(path + ": entry " + std::to_string(i) + " is neither a path nor {\"bout\", \"input\"}");
     }
@@ -110,8 +139,11 @@ std::vector<BoutJob> scan_folder(const std::string& dir) {
   for (const auto& e : fs::directory_iterator(dir)) {
     std::string name = e.path().filename().string();
     std::string ext = e.path().extension().string();
-    if (!e.is_regular_file() || (ext != ".csv" && ext != ".json")) continue;
-    if (name.ends_with(".fit.json") || name.ends_with(".failed.json") || name == "summary.csv" || name == "bouts.json") continue;
+    for (auto& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    if (!e.is_regular_file() || (ext != ".csv" && ext != ".json" && ext != ".h5" && ext != ".slp")) continue;
+    if (name.ends_with(".fit.json") || name.ends_with(".failed.json") || name == "summary.csv" || name == "bouts.json" ||
+        name == "koi.parts.json")
+      continue;
     jobs.push_back({e.path().stem().string(), e.path().string()});
   }
   std::sort(jobs.begin(), jobs.end(), [](const BoutJob& a, const BoutJob& b) { return a.bout < b.bout; });
@@ -149,12 +181,20 @@ BatchReport run_batch(const std::vector<BoutJob>& jobs, const BatchOptions& o) {
         ++skipped;
       } else {
         try {
-          FitResult r = fit_file(job.input, o.read, o.fit);
+          ReadOptions read = o.read;
+          FitOptions fit = o.fit;
+          if (job.fps > 0) read.fps = job.fps;
+          if (job.px_per_m > 0) read.metres_per_unit = 1.0 / job.px_per_m;
+          if (job.length_m > 0) fit.length_m = job.length_m;
+          if (!job.parts.empty()) read.parts = job.parts;
+          if (!job.track.empty()) read.track = job.track;
+          if (!job.mode.empty()) fit.mode = job.mode;
+          FitResult r = fit_file(job.input, read, fit);
           write_fit(r, ok_path);
           fs::remove(bad_path, ec);
           ++fitted;
         } catch (const std::exception& e) {
-          json j = {{"bout", job.bout}, {"input", job.input}, {"status", e.what()}};
+          json j = {{"bout", job.bout}, {"input", job.input}, {"status", "failed"}, {"reason", e.what()}};
           write_file_atomic(bad_path, j.dump(1) + "\n");
           fs::remove(ok_path, ec);
           ++failed;

@@ -15,6 +15,7 @@
 
 #include "koi/fitting.hpp"
 #include "costs.hpp"
+#include "status.hpp"
 
 namespace koi::fit {
 namespace {
@@ -50,6 +51,10 @@ FitResult fit_recording(const Recording& rec, const FitOptions& opt) {
   FitResult res;
   res.source = rec.source;
   res.warnings = rec.warnings;
+  res.format = rec.format;
+  res.parts = rec.part_names;
+  res.parts_source = rec.parts_source;
+  res.track = rec.track;
   Midlines m = normalize(rec, opt.length_m);
   res.length_m = m.length_m;
   res.length_units = m.length_units;
@@ -67,6 +72,7 @@ FitResult fit_recording(const Recording& rec, const FitOptions& opt) {
   res.segmentation = segment(m, hf, res.body);
   const Segmentation& seg = res.segmentation;
   if (m.time_s.size() < 8) throw FitError(rec.source + ": too few frames to fit (" + std::to_string(m.time_s.size()) + ")");
+  refuse_non_swimmer(rec.source, m, hf);
   if (seg.bursts.empty()) throw FitError(rec.source + ": no tail movement found: nothing to fit");
 
   const bool cruise = opt.mode == "cruise" || (opt.mode == "auto" && seg.mode == "cruise");
@@ -119,7 +125,11 @@ FitResult fit_recording(const Recording& rec, const FitOptions& opt) {
     if (f.t_s >= act_a && f.t_s <= act_b && f.X.back() > 0.9) tt.push_back(f.t_s), tail.push_back(f.d.back());
   double dt = (m.time_s.back() - m.time_s.front()) / (m.time_s.size() - 1);
   double span = std::max(act_b - act_a, 4 * dt);
-  double T0 = tail.size() >= 4 ? tail_spectrum_period(tt, tail, std::max(4 * dt, span / 20), 2 * span) : span;
+  // A burst holds a few beats at most (shorter trial periods would find noise); a cruise may hold
+  // dozens (the flume zebrafish: 27 beats in 5 s).
+  const double shortest_T = cruise ? 4 * dt : std::max(4 * dt, span / 20);
+  double T0 = tail.size() >= 8 ? tail_beat_period(tt, tail, shortest_T, 2 * span)
+              : tail.size() >= 4 ? tail_spectrum_period(tt, tail, shortest_T, 2 * span) : span;
   if (!cruise) {
     // A burst of h half beats lasts about 0.75 h T (paper: MT 1.5 T with 2, HT 0.75 T with 1).
     double T_beats = span / (0.75 * burst->half_beats);
@@ -156,6 +166,8 @@ FitResult fit_recording(const Recording& rec, const FitOptions& opt) {
     }
     double slope = (sw * sxy - sx * sy) / (sw * sxx - sx * sx);
     double icpt = (sy - slope * sx) / sw;
+    // No phase to read (stations without motion): keep the neutral start.
+    if (!std::isfinite(slope) || !std::isfinite(icpt)) return;
     double k = -slope;
     p[kLambda] = k > kTwoPi / 10 ? kTwoPi / k : 1.0;
     p[kPhi0] = icpt;
@@ -187,6 +199,8 @@ FitResult fit_recording(const Recording& rec, const FitOptions& opt) {
     p[kOnset] = cruise ? win_a : burst->start_s - 0.15 * T;
     p[kBurst] = cruise ? 1.0 : std::max(0.5, (burst->end_s - burst->start_s) / T + 0.3);
     p[kRamp] = 0.6;
+    p[kLambda] = 1.0;
+    p[kA] = 0.1;
     phase_guess(T, p.data());
     p[kLambda] *= lambda_scale;
     p[kPhi0] += phase_shift;
@@ -514,7 +528,26 @@ FitResult fit_recording(const Recording& rec, const FitOptions& opt) {
     e.tail_beats = 0.5 * burst->half_beats;
     e.cycles = 0;
   }
-  if (res.rms_residual_L > 0.05) res.warnings.push_back("poor fit: RMS residual above 5 % of L");
+  // --- Status: the evidence against taking the numbers at face value.
+  FitEvidence ev;
+  // α = 0 (a1 rising from X0) and X0 = 0 (no rigid head: an eel, a larva) are shapes, not
+  // the edge of what the data allow.
+  for (int i = 0; i < kNumParams; ++i)
+    if (std::find(fixed.begin(), fixed.end(), i) == fixed.end() && i != kAlpha &&
+        ((i != kX0 && std::abs(p[i] - bounds.lo[i]) < 1e-6 * (1 + std::abs(bounds.lo[i]))) ||
+         std::abs(p[i] - bounds.hi[i]) < 1e-6 * (1 + std::abs(bounds.hi[i]))))
+      ev.at_bound.push_back(kParamNames[i]);
+  ev.noise_L = std::isfinite(sigma_data) ? sigma_data / scale : kNaN;
+  ev.fit_sigma_L = res.sigma_L;
+  // The tail's own period over the active frames, from periods of 2.5 frames up to the span (a
+  // longer one is no oscillation the data can show).
+  ev.spectrum_T_s = tail.size() >= 8 ? tail_beat_period(tt, tail, 2.5 * dt, act_b - act_a) : kNaN;
+  res.spectrum_T_s = ev.spectrum_T_s;
+  ev.active_s = act_b - act_a;
+  ev.half_beats = 0;
+  for (const auto& b : seg.bursts)
+    if (cruise || &b == burst) ev.half_beats += b.half_beats;
+  assess_status(res, ev);
   return res;
 }
 

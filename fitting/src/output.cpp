@@ -50,9 +50,12 @@ json fit_json(const FitResult& r) {
                       {"speed_coast_end_L_per_s", num(b.speed_coast_end_L_per_s)}});
   const WholeBody& w = r.body;
   return {
-      {"status", r.converged ? "ok" : "not converged"},
+      {"status", r.status},
+      {"status_reasons", r.status_reasons},
       {"message", r.message},
+      {"spectrum_T_s", num(r.spectrum_T_s)},
       {"source", r.source},
+      {"input", {{"format", r.format}, {"parts", r.parts}, {"parts_from", r.parts_source}, {"track", r.track}}},
       {"mode", r.mode},
       {"time_origin_s", r.time_origin_s},
       {"window_s", {r.window_start_s, r.window_end_s}},

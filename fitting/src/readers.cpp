@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "koi/fitting.hpp"
+#include "pose_table.hpp"
 
 namespace koi::fit {
 namespace {
@@ -114,107 +115,110 @@ Recording from_midline_set(const MidlineSet& m, const std::string& path, const s
   return rec;
 }
 
-// DeepLabCut: rows scorer / [individuals] / bodyparts / coords, then index,x,y,likelihood,...
-Recording read_deeplabcut(const std::string& path, const std::vector<std::vector<std::string>>& rows,
-                          const ReadOptions& opt) {
-  std::size_t bp_row = 0, coords_row = 0;
+// DeepLabCut CSV: rows scorer / [individuals] / bodyparts / coords, then index,x,y,likelihood,...
+detail::PoseTable read_deeplabcut(const std::string& path, const std::vector<std::vector<std::string>>& rows,
+                                  const ReadOptions& opt) {
+  std::size_t bp_row = 0, coords_row = 0, ind_row = 0;
   for (std::size_t r = 0; r < std::min<std::size_t>(rows.size(), 5); ++r) {
     std::string key = lower(rows[r].empty() ? "" : rows[r][0]);
     if (key == "bodyparts") bp_row = r;
     if (key == "coords") coords_row = r;
+    if (key == "individuals") ind_row = r;
   }
   if (coords_row == 0 || bp_row == 0) throw FitError(path + ": DeepLabCut header lacks bodyparts/coords rows");
   const auto& bps = rows[bp_row];
   const auto& coords = rows[coords_row];
-  std::vector<std::string> parts;
-  std::map<std::string, std::array<int, 3>> cols;  // first individual only
-  for (std::size_t c = 1; c < coords.size() && c < bps.size(); ++c) {
+  // Labelled-data CSVs carry the image path in up to three leading index columns.
+  std::size_t first = 1;
+  while (first < coords.size() && coords[first].empty()) ++first;
+  detail::PoseTable t;
+  t.format = "deeplabcut";
+  auto individual = [&](std::size_t c) { return ind_row > 0 && c < rows[ind_row].size() ? rows[ind_row][c] : std::string(); };
+  for (std::size_t c = first; c < coords.size() && c < bps.size(); ++c)
+    if (std::find(t.animals.begin(), t.animals.end(), individual(c)) == t.animals.end()) t.animals.push_back(individual(c));
+  const int a = detail::choose_animal(path, t.animals, opt.track);
+  t.animal = t.animals.empty() ? "" : t.animals[a];
+  std::map<std::string, std::array<int, 3>> cols;
+  for (std::size_t c = first; c < coords.size() && c < bps.size(); ++c) {
+    if (individual(c) != t.animal) continue;
     const std::string& bp = bps[c];
-    if (!cols.count(bp)) {
-      cols[bp] = {-1, -1, -1};
-      parts.push_back(bp);
-    }
-    auto& slot = cols[bp];
+    if (!cols.count(bp)) cols[bp] = {-1, -1, -1}, t.parts.push_back(bp);
     std::string k = lower(coords[c]);
     int which = k == "x" ? 0 : k == "y" ? 1 : k == "likelihood" ? 2 : -1;
-    if (which >= 0 && slot[which] < 0) slot[which] = static_cast<int>(c);
+    if (which >= 0 && cols[bp][which] < 0) cols[bp][which] = static_cast<int>(c);
   }
-  if (parts.size() < 3) throw FitError(path + ": DeepLabCut file has fewer than 3 body parts");
-  if (!(opt.fps > 0)) throw FitError(path + ": DeepLabCut files carry no time; give --fps");
-  Recording rec;
-  rec.source = path;
-  rec.format = "deeplabcut";
-  rec.unit = "px";
   for (std::size_t r = coords_row + 1; r < rows.size(); ++r) {
     const auto& row = rows[r];
+    auto get = [&](int i) { return i >= 0 && static_cast<std::size_t>(i) < row.size() ? number(row[i]) : kNaN; };
+    // The index is a frame number, or (labelled data) an image path whose last number is the frame.
     double idx = number(row.empty() ? "" : row[0]);
-    int frame = std::isfinite(idx) ? static_cast<int>(idx) : static_cast<int>(r - coords_row - 1);
-    std::vector<Vec2> pts;
-    for (const auto& bp : parts) {
-      auto c = cols[bp];
-      auto get = [&](int i) { return i >= 0 && static_cast<std::size_t>(i) < row.size() ? number(row[i]) : kNaN; };
-      double x = get(c[0]), y = get(c[1]), like = c[2] >= 0 ? get(c[2]) : 1.0;
-      // Image rows grow downwards: flip y so that the world frame is right-handed.
-      bool ok = std::isfinite(x) && std::isfinite(y) && !(like < opt.min_likelihood);
-      pts.push_back(ok ? Vec2(x, -y) : Vec2(kNaN, kNaN));
+    if (!std::isfinite(idx) && !row.empty()) {
+      const std::string& cell = row[first > 1 ? first - 1 : 0];
+      auto end = cell.find_last_of("0123456789");
+      if (end != std::string::npos) {
+        auto begin = cell.find_last_not_of("0123456789", end);
+        begin = begin == std::string::npos ? 0 : begin + 1;
+        idx = std::stod(cell.substr(begin, end - begin + 1));
+      }
     }
-    rec.frame.push_back(frame);
-    rec.time_s.push_back(frame / opt.fps);
-    rec.points.push_back(std::move(pts));
+    const int frame = std::isfinite(idx) ? static_cast<int>(idx) : static_cast<int>(r - coords_row - 1);
+    std::vector<Vec2> xy;
+    std::vector<double> score;
+    for (const auto& bp : t.parts) {
+      auto c = cols[bp];
+      xy.emplace_back(get(c[0]), get(c[1]));
+      score.push_back(get(c[2]));
+    }
+    t.add(frame, std::move(xy), std::move(score));
   }
-  return rec;
+  return t;
 }
 
 // SLEAP analysis CSV: track,frame_idx,instance.score,<node>.x,<node>.y,<node>.score,...
-Recording read_sleap(const std::string& path, const std::vector<std::vector<std::string>>& rows,
-                     const ReadOptions& opt) {
+detail::PoseTable read_sleap(const std::string& path, const std::vector<std::vector<std::string>>& rows,
+                             const ReadOptions& opt) {
   const auto& h = rows[0];
   int frame_col = -1, track_col = -1;
+  detail::PoseTable t;
+  t.format = "sleap";
   std::vector<std::array<int, 3>> nodes;
   for (std::size_t c = 0; c < h.size(); ++c) {
     std::string k = lower(h[c]);
     if (k == "frame_idx") frame_col = static_cast<int>(c);
     if (k == "track") track_col = static_cast<int>(c);
-    if (k.size() > 2 && k.ends_with(".x") && k != "instance.x") {
+    if (k.size() > 2 && k.ends_with(".x") && !k.starts_with("instance.")) {
       std::string base = k.substr(0, k.size() - 2);
       std::array<int, 3> n{static_cast<int>(c), -1, -1};
       for (std::size_t d = 0; d < h.size(); ++d) {
         if (lower(h[d]) == base + ".y") n[1] = static_cast<int>(d);
         if (lower(h[d]) == base + ".score") n[2] = static_cast<int>(d);
       }
-      if (n[1] >= 0) nodes.push_back(n);
+      if (n[1] >= 0) nodes.push_back(n), t.parts.push_back(h[c].substr(0, h[c].size() - 2));
     }
   }
-  if (frame_col < 0 || nodes.size() < 3) throw FitError(path + ": SLEAP CSV needs frame_idx and at least 3 nodes");
-  if (!(opt.fps > 0)) throw FitError(path + ": SLEAP files carry no time; give --fps");
-  Recording rec;
-  rec.source = path;
-  rec.format = "sleap";
-  rec.unit = "px";
-  std::string first_track;
-  std::map<int, std::vector<Vec2>> frames;
+  if (frame_col < 0 || nodes.empty()) throw FitError(path + ": SLEAP CSV needs frame_idx and <node>.x/.y columns");
+  auto track_of = [&](const std::vector<std::string>& row) {
+    return track_col >= 0 && static_cast<std::size_t>(track_col) < row.size() ? row[track_col] : std::string();
+  };
+  for (std::size_t r = 1; r < rows.size(); ++r)
+    if (std::find(t.animals.begin(), t.animals.end(), track_of(rows[r])) == t.animals.end()) t.animals.push_back(track_of(rows[r]));
+  const int a = detail::choose_animal(path, t.animals, opt.track);
+  t.animal = t.animals.empty() ? "" : t.animals[a];
   for (std::size_t r = 1; r < rows.size(); ++r) {
     const auto& row = rows[r];
     auto get = [&](int i) { return i >= 0 && static_cast<std::size_t>(i) < row.size() ? number(row[i]) : kNaN; };
-    std::string track = track_col >= 0 && static_cast<std::size_t>(track_col) < row.size() ? row[track_col] : "";
-    if (r == 1) first_track = track;
-    if (track != first_track) continue;  // one animal: the first track
+    if (track_of(row) != t.animal) continue;
     double f = get(frame_col);
-    if (!std::isfinite(f)) continue;
-    std::vector<Vec2> pts;
+    if (!std::isfinite(f)) throw FitError(path + ": line " + std::to_string(r + 1) + " has no frame_idx");
+    std::vector<Vec2> xy;
+    std::vector<double> score;
     for (const auto& n : nodes) {
-      double x = get(n[0]), y = get(n[1]), score = n[2] >= 0 ? get(n[2]) : 1.0;
-      bool ok = std::isfinite(x) && std::isfinite(y) && !(score < opt.min_likelihood);
-      pts.push_back(ok ? Vec2(x, -y) : Vec2(kNaN, kNaN));
+      xy.emplace_back(get(n[0]), get(n[1]));
+      score.push_back(n[2] >= 0 ? get(n[2]) : kNaN);
     }
-    frames[static_cast<int>(f)] = std::move(pts);
+    t.add(static_cast<int>(f), std::move(xy), std::move(score));
   }
-  for (auto& [f, pts] : frames) {
-    rec.frame.push_back(f);
-    rec.time_s.push_back(f / opt.fps);
-    rec.points.push_back(std::move(pts));
-  }
-  return rec;
+  return t;
 }
 
 // x/y column names like x, x_m, mxmm, x_px, mypix: returns the unit, or "" when not a match.
@@ -300,6 +304,18 @@ Recording read_long_csv(const std::string& path, const std::vector<std::vector<s
   return rec;
 }
 
+// DeepLabCut .h5, SLEAP .analysis.h5 or .slp, told apart by their datasets, not the extension.
+Recording read_hdf5(const std::string& path, const ReadOptions& opt) {
+  const std::string kind = detail::hdf5_kind(path);
+  detail::PoseTable t;
+  if (kind == "sleap-slp") t = detail::read_sleap_slp(path, opt);
+  else if (kind == "sleap-h5") t = detail::read_sleap_analysis_h5(path, opt);
+  else if (kind == "deeplabcut-h5") t = detail::read_deeplabcut_h5(path, opt);
+  else throw FitError(path + ": an HDF5 file that is neither DeepLabCut's (a pandas table), a SLEAP analysis file (tracks, "
+                      "node_names) nor a SLEAP .slp (frames, instances, metadata)");
+  return detail::recording_from_pose(path, std::move(t), opt);
+}
+
 }  // namespace
 
 Recording read_recording(const std::string& path, const ReadOptions& opt) {
@@ -309,7 +325,9 @@ Recording read_recording(const std::string& path, const ReadOptions& opt) {
   std::string ext = lower(fs::path(path).extension().string());
   Recording rec;
   try {
-    if (ext == ".json") {
+    if (detail::is_hdf5(path)) {
+      rec = read_hdf5(path, opt);
+    } else if (ext == ".json") {
       rec = from_midline_set(read_midlines(path), path, "koi-midlines");
     } else {
       auto rows = read_rows(path);
@@ -319,9 +337,9 @@ Recording read_recording(const std::string& path, const ReadOptions& opt) {
       if (header.starts_with("frame,time_s,point,x_px")) {
         rec = from_midline_set(read_midlines_csv(path), path, "koi-csv");
       } else if (first == "scorer") {
-        rec = read_deeplabcut(path, rows, opt);
+        rec = detail::recording_from_pose(path, read_deeplabcut(path, rows, opt), opt);
       } else if (lower(header).find("frame_idx") != std::string::npos && lower(header).find(".x") != std::string::npos) {
-        rec = read_sleap(path, rows, opt);
+        rec = detail::recording_from_pose(path, read_sleap(path, rows, opt), opt);
       } else {
         rec = read_long_csv(path, rows, opt);
       }

@@ -71,9 +71,12 @@ Segmentation segment(const Midlines& m, const HeadFrame& hf, const WholeBody& bo
   // does not read as activity.
   double dt = frames > 1 ? (m.time_s.back() - m.time_s.front()) / (frames - 1) : 0.0;
   double span = frames > 1 ? m.time_s.back() - m.time_s.front() : 0.0;
-  double period = frames >= 8 ? tail_spectrum_period(m.time_s, tail, 4 * dt, span) : 0.0;
+  double period = frames >= 8 ? tail_beat_period(m.time_s, tail, 4 * dt, span) : 0.0;
+  // Not floored at the whole-body window (20 ms): a larva's tail beats in 12-20 ms, and a
+  // 20 ms smoother at 1000 fps erases the beats it is meant to count.
   int window = std::isfinite(period) && dt > 0 ? static_cast<int>(std::lround(0.25 * period / dt)) : 0;
-  window = std::max({window, body.sg_window, 5});
+  window = std::max(window, 5);
+  if (!std::isfinite(period)) window = std::max(window, body.sg_window);
   if (window % 2 == 0) ++window;
   auto vel = savitzky_golay(m.time_s, tail, window, 2, 1);
   seg.activity_L.resize(frames);

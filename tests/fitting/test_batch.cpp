@@ -76,10 +76,12 @@ void batch_survives_interruption(int count) {
     std::vector<std::string> cells;
     for (std::string c; std::getline(ss, c, ',');) cells.push_back(c);
     if (cells[0] == "broken") {
-      EXPECT_NE(cells[1].find("no data rows"), std::string::npos) << rows[i];
+      EXPECT_EQ(cells[1], "failed") << rows[i];
+      EXPECT_NE(rows[i].find("no data rows"), std::string::npos) << rows[i];
       continue;
     }
     ok += cells[1] == "ok";
+    EXPECT_EQ(cells[1], "ok") << rows[i];
     EXPECT_TRUE(cells[2] == "MT" || cells[2] == "HT") << rows[i];
   }
   EXPECT_EQ(ok, count) << "bouts that converged";

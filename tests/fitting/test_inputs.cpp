@@ -131,7 +131,9 @@ TEST_F(Formats, NonConvergedFitIsFlagged) {
   auto r = fit::fit_file(dir + "/bout.csv", {}, o);
   EXPECT_FALSE(r.converged);
   EXPECT_NE(r.message.find("did not converge"), std::string::npos) << r.message;
-  EXPECT_EQ(fit::fit_json(r)["status"], "not converged");
+  EXPECT_EQ(fit::fit_json(r)["status"], "failed");
+  ASSERT_FALSE(r.status_reasons.empty());
+  EXPECT_NE(r.status_reasons[0].find("did not converge"), std::string::npos) << r.status_reasons[0];
 }
 
 TEST_F(Formats, WholeBodyKinematicsFollowTheTruePath) {

@@ -33,11 +33,16 @@ struct ReadOptions {
   std::string time_column;          // force this column as time in s (long CSV)
   double metres_per_unit = 0.0;     // override the file's unit (e.g. 1/px_per_m for pixels)
   double min_likelihood = 0.5;      // DeepLabCut / SLEAP points below this are missing
+  // Pose-tracker files (DeepLabCut, SLEAP): the body parts that make the midline, snout to tail,
+  // as the file spells them ("a+b" = their midpoint); empty = a koi.parts/1 file next to the data,
+  // else the chain the names make clear (docs/fitting.md, "Body parts").
+  std::vector<std::string> parts;
+  std::string track;                // multi-animal files: the track / individual, by name or index
 };
 
 struct Recording {
   std::string source;               // path
-  std::string format;               // koi-midlines, koi-csv, deeplabcut, sleap, long-csv
+  std::string format;               // koi-midlines, koi-csv, deeplabcut(-h5), sleap(-h5, -slp), long-csv
   std::string unit = "m";           // unit of points: m, mm, px
   double metres_per_unit = 0.0;     // 0 when unknown (pixels without a scale)
   std::vector<int> frame;
@@ -45,6 +50,11 @@ struct Recording {
   std::vector<std::vector<Vec2>> points;  // [frame][point], snout first, NaN when missing
   std::vector<double> half_width_units;   // per point when the file carries widths (else empty)
   std::vector<std::string> warnings;
+  // Pose-tracker files: every part in the file, the ones chosen per point, and how.
+  std::vector<std::string> all_parts, part_names;
+  std::string parts_source;         // --parts, a koi.parts/1 path, names, file order
+  std::vector<std::string> tracks;  // every animal in the file
+  std::string track;                // the one read
   int num_points() const { return points.empty() ? 0 : static_cast<int>(points.front().size()); }
 };
 
@@ -133,6 +143,10 @@ Segmentation segment(const Midlines& m, const HeadFrame& hf, const WholeBody& bo
 // Period (s) of the strongest sinusoid in y(t) between min_T and max_T: a least-squares
 // periodogram (irregular samples and NaN allowed), used for the initial T and for checks.
 double tail_spectrum_period(const std::vector<double>& t, const std::vector<double>& y, double min_T, double max_T);
+// The tail beat's period: tail_spectrum_period, unless the periodogram of dy/dt (Savitzky–Golay,
+// 5 frames) finds one less than half as long, which means the offset's peak is a slow drift of
+// posture or heading rather than the beat (docs/fitting.md).
+double tail_beat_period(const std::vector<double>& t, const std::vector<double>& y, double min_T, double max_T);
 
 enum class Loss { none, huber, cauchy };
 
@@ -162,6 +176,14 @@ struct FitResult {
   std::string source;
   bool converged = false;
   std::string message;              // why not, when not
+  // ok, suspect or failed; each reason a short sentence (a parameter on its bound, a residual
+  // far above the tracking noise, T against the tail's own period, ...). docs/fitting.md.
+  std::string status = "failed";
+  std::vector<std::string> status_reasons;
+  double spectrum_T_s = 0.0;        // the tail offset's own period over the bout (NaN: < 1 beat)
+  std::string format;               // the recording's (Recording::format)
+  std::vector<std::string> parts;   // pose-tracker files: the parts made into the midline
+  std::string parts_source, track;
   std::string mode;                 // MT, HT, cruise
   UndulationModel model;            // t = 0 at the burst onset (or the first frame when cruising)
   double time_origin_s = 0.0;       // recording time of t = 0
@@ -196,6 +218,11 @@ void write_fit(const FitResult& r, const std::string& path);  // atomic
 struct BoutJob {
   std::string bout;                 // name used for outputs
   std::string input;
+  // Per-bout settings a manifest may give (a lab's folder mixes cameras and trackers); 0 or
+  // empty = the batch's own.
+  double fps = 0.0, px_per_m = 0.0, length_m = 0.0;
+  std::vector<std::string> parts;
+  std::string track, mode;
 };
 std::vector<BoutJob> read_manifest(const std::string& path);  // JSON list (docs/fitting.md)
 std::vector<BoutJob> scan_folder(const std::string& dir);
@@ -216,6 +243,6 @@ BatchReport run_batch(const std::vector<BoutJob>& jobs, const BatchOptions& opti
 
 inline constexpr const char* kSummaryHeader =
     "bout,status,mode,A_max_L,A_max_se,lambda_L,lambda_se,T_s,T_se,phi0_rad,phi0_se,X0_L,"
-    "rms_residual_L,turning_deg,mean_speed_L_per_s";
+    "rms_residual_L,turning_deg,mean_speed_L_per_s,status_reason,input,format,spectrum_T_s";
 
 }  // namespace koi::fit
