@@ -3,7 +3,8 @@
 add_library(koi_swimmer
   src/fish_body.cpp
   src/coefficients.cpp
-  src/run.cpp)
+  src/run.cpp
+  src/run_outputs.cpp)
 target_include_directories(koi_swimmer PUBLIC include)
 target_link_libraries(koi_swimmer
   PUBLIC koi_kinematics koi_solver Eigen3::Eigen
