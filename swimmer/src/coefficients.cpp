@@ -15,7 +15,7 @@ StepRecord make_record(const solver::Simulation& sim, const FishBody& fish, doub
   const FishOptions& o = fish.options();
   const double L = o.length_m, T = o.period_s;
   const double f0 = 0.5 * rho * L * L * L / (T * T), m0 = f0 * L, p0 = m0 / T;
-  const Pose pose = fish.pose();
+  const Pose pose = fish.step_end_pose();
   const Vec2 e(std::cos(pose.heading_rad), std::sin(pose.heading_rad));
   const Vec2 right(e.y(), -e.x());  // the fish's right: heading turned clockwise by 90°
   const Vec2 U = fish.velocity_m_per_s();

@@ -43,13 +43,8 @@ FishBody::FishBody(DeformingBody body, FishOptions options) : body_(std::move(bo
 void FishBody::set_time(double t) {
   const double tiny = 1e-12 * std::max(1.0, options_.period_s);
   if (has_pending_ && t > pending_.time_s + tiny) {
-    // The step that ended at pending_.time_s is over: trapezoid for position and heading.
-    const double dt = pending_.time_s - committed_.time_s;
-    Kinematic k = pending_;
-    k.cm_m = committed_.cm_m + 0.5 * dt * (committed_.velocity_m_per_s + pending_.velocity_m_per_s);
-    k.heading_rad = committed_.heading_rad +
-                    0.5 * dt * (committed_.angular_velocity_rad_per_s + pending_.angular_velocity_rad_per_s);
-    committed_ = k;
+    // The step that ended at pending_.time_s is over.
+    committed_ = completed(pending_);
     has_pending_ = false;
   }
   if (std::abs(t - committed_.time_s) <= tiny) {
@@ -79,6 +74,22 @@ void FishBody::set_time(double t) {
     if (has_pending_ && std::abs(t - pending_.time_s) <= tiny) pending_ = now_;
   }
   update_geometry();
+}
+
+// The trapezoid for position and heading over the step from committed_ to k.
+FishBody::Kinematic FishBody::completed(const Kinematic& k) const {
+  const double dt = k.time_s - committed_.time_s;
+  Kinematic c = k;
+  c.cm_m = committed_.cm_m + 0.5 * dt * (committed_.velocity_m_per_s + k.velocity_m_per_s);
+  c.heading_rad = committed_.heading_rad + 0.5 * dt * (committed_.angular_velocity_rad_per_s + k.angular_velocity_rad_per_s);
+  return c;
+}
+
+Pose FishBody::step_end_pose() const {
+  const double tiny = 1e-12 * std::max(1.0, options_.period_s);
+  if (!has_pending_ || std::abs(now_.time_s - pending_.time_s) > tiny) return pose();
+  const Kinematic c = completed(pending_);
+  return {c.cm_m, c.heading_rad};
 }
 
 void FishBody::update_geometry() {
@@ -123,40 +134,45 @@ void FishBody::sample(std::span<const Vec2> pts, std::span<double> sd, std::span
   const int blocks = (n + kBlock - 1) / kBlock;
   const double block_half_arc = 0.5 * kBlock * options_.length_m / n;
   const long count = static_cast<long>(pts.size());
-#pragma omp parallel for schedule(static)
-  for (long q = 0; q < count; ++q) {
-    const Vec2 x = pts[q];
-    double node_d[64 + 2];
-    double ub = std::numeric_limits<double>::infinity();
-    for (int b = 0; b <= blocks; ++b) {
-      const int i = std::min(n, b * kBlock);
-      node_d[b] = (x - mid_m_[i]).norm();
-      ub = std::min(ub, node_d[b]);
-    }
-    double best = std::numeric_limits<double>::infinity();
-    int best_seg = 0;
-    double best_u = 0.0;
-    for (int b = 0; b < blocks; ++b) {
-      if (std::min(node_d[b], node_d[b + 1]) - block_half_arc > std::min(ub, best)) continue;
-      const int i1 = std::min(n, (b + 1) * kBlock);
-      for (int i = b * kBlock; i < i1; ++i) {
-        const Vec2 e = mid_m_[i + 1] - mid_m_[i];
-        const double l2 = e.squaredNorm();
-        double u = l2 > 0 ? std::clamp((x - mid_m_[i]).dot(e) / l2, 0.0, 1.0) : 0.0;
-        const double d = (x - mid_m_[i] - u * e).norm();
-        if (d < best) best = d, best_seg = i, best_u = u;
+#pragma omp parallel
+  {
+    // Per thread, the distance to each block's first node and to the tail node: sized by the
+    // body, whatever its number of intervals.
+    std::vector<double> node_d(blocks + 1);
+#pragma omp for schedule(static)
+    for (long q = 0; q < count; ++q) {
+      const Vec2 x = pts[q];
+      double ub = std::numeric_limits<double>::infinity();
+      for (int b = 0; b <= blocks; ++b) {
+        const int i = std::min(n, b * kBlock);
+        node_d[b] = (x - mid_m_[i]).norm();
+        ub = std::min(ub, node_d[b]);
       }
+      double best = std::numeric_limits<double>::infinity();
+      int best_seg = 0;
+      double best_u = 0.0;
+      for (int b = 0; b < blocks; ++b) {
+        if (std::min(node_d[b], node_d[b + 1]) - block_half_arc > std::min(ub, best)) continue;
+        const int i1 = std::min(n, (b + 1) * kBlock);
+        for (int i = b * kBlock; i < i1; ++i) {
+          const Vec2 e = mid_m_[i + 1] - mid_m_[i];
+          const double l2 = e.squaredNorm();
+          double u = l2 > 0 ? std::clamp((x - mid_m_[i]).dot(e) / l2, 0.0, 1.0) : 0.0;
+          const double d = (x - mid_m_[i] - u * e).norm();
+          if (d < best) best = d, best_seg = i, best_u = u;
+        }
+      }
+      const int i = best_seg;
+      const double u = best_u;
+      const Vec2 m = (1 - u) * mid_m_[i] + u * mid_m_[i + 1];
+      const double w = (1 - u) * w_m_[i] + u * w_m_[i + 1];
+      const double dw = (1 - u) * dw_ds_[i] + u * dw_ds_[i + 1];
+      sd[q] = (best - w) / std::sqrt(1.0 + dw * dw);
+      const Vec2 ud = (1 - u) * udef_m_per_s_[i] + u * udef_m_per_s_[i + 1];
+      const double beta = (1 - u) * turn_rate_rad_per_s_[i] + u * turn_rate_rad_per_s_[i + 1];
+      const Vec2 r = x - m;
+      vel[q] = ud + beta * Vec2(-r.y(), r.x());
     }
-    const int i = best_seg;
-    const double u = best_u;
-    const Vec2 m = (1 - u) * mid_m_[i] + u * mid_m_[i + 1];
-    const double w = (1 - u) * w_m_[i] + u * w_m_[i + 1];
-    const double dw = (1 - u) * dw_ds_[i] + u * dw_ds_[i + 1];
-    sd[q] = (best - w) / std::sqrt(1.0 + dw * dw);
-    const Vec2 ud = (1 - u) * udef_m_per_s_[i] + u * udef_m_per_s_[i + 1];
-    const double beta = (1 - u) * turn_rate_rad_per_s_[i] + u * turn_rate_rad_per_s_[i + 1];
-    const Vec2 r = x - m;
-    vel[q] = ud + beta * Vec2(-r.y(), r.x());
   }
 }
 
@@ -215,8 +231,12 @@ std::vector<Vec2> FishBody::outline_world_m() const {
 }
 
 std::vector<Vec2> FishBody::midline_world_m(const std::vector<double>& s_L) const {
+  return midline_world_m(s_L, pose());
+}
+
+std::vector<Vec2> FishBody::midline_world_m(const std::vector<double>& s_L, const Pose& at) const {
   std::vector<Vec2> p = DeformingBody::resample(state_, s_L);
-  for (auto& v : p) v = now_.cm_m + options_.length_m * rot(v, now_.heading_rad);
+  for (auto& v : p) v = at.cm + options_.length_m * rot(v, at.heading_rad);
   return p;
 }
 

@@ -234,7 +234,7 @@ void SwimmingRun::add_midline() {
   MidlineFrame f;
   f.frame = static_cast<int>(mids_.frames.size());
   f.time_s = fish_.time_s();
-  f.points_m = fish_.midline_world_m(s_pts_);
+  f.points_m = fish_.midline_world_m(s_pts_, fish_.step_end_pose());  // where the records put the c.m.
   for (size_t k = 0; k < s_pts_.size(); ++k) {
     f.points_px.emplace_back(f.points_m[k].x() * mids_.pixels_per_metre, -f.points_m[k].y() * mids_.pixels_per_metre);
     f.half_width_px.push_back(c_.body.half_width_L(s_pts_[k]) * L_ * mids_.pixels_per_metre);

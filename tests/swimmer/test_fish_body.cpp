@@ -53,6 +53,22 @@ GridMoments grid_moments(const FishBody& f, double h) {
   return m;
 }
 
+// A window of nx × ny cells, `cells` per L, centred on centre_m and following the body, with the
+// body edge koi simulate runs a fish with.
+solver::SolverConfig fish_window(const Case& c, int nx, int ny, int cells, const Vec2& centre_m, double reynolds,
+                                 double max_dt_T) {
+  const double L = c.length_m, T = c.kinematics.T_s;
+  solver::SolverConfig cfg;
+  cfg.nx = nx, cfg.ny = ny;
+  cfg.h_m = L / cells;
+  use_fish_penalization(cfg);
+  cfg.origin_m = centre_m - 0.5 * cfg.h_m * Vec2(nx, ny);
+  cfg.kinematic_viscosity_m2_s = L * L / (reynolds * T);
+  cfg.max_dt_s = max_dt_T * T;
+  cfg.follow_body = 0;
+  return cfg;
+}
+
 }  // namespace
 
 TEST(SwimmerFishBody, SignedDistanceMatchesOutlineOffsets) {
@@ -122,15 +138,8 @@ TEST(SwimmerFishBody, DeformationCarriesNoMomentumOnTheGrid) {
 TEST(SwimmerFishBody, NoFluidNoMotion) {
   const Case c = load("ht.json");
   const double L = c.length_m, T = c.kinematics.T_s;
-  solver::SolverConfig cfg;
-  cfg.nx = 192, cfg.ny = 128;
-  cfg.h_m = L / 64;
-  use_fish_penalization(cfg);  // as koi simulate runs it
-  cfg.origin_m = Vec2(0.01, -0.02) - 0.5 * cfg.h_m * Vec2(cfg.nx, cfg.ny);
+  solver::SolverConfig cfg = fish_window(c, 192, 128, 64, Vec2(0.01, -0.02), 500.0, 0.02);
   cfg.density_kg_m3 = 1.0;
-  cfg.kinematic_viscosity_m2_s = L * L / (500 * T);
-  cfg.max_dt_s = 0.02 * T;
-  cfg.follow_body = 0;
   solver::Simulation sim(cfg);
   sim.add_body(std::make_unique<FishBody>(make_fish(c, Coupling::vacuum)));
   auto& f = static_cast<FishBody&>(sim.body(0));
@@ -171,4 +180,74 @@ TEST(SwimmerFishBody, CheckpointStateRoundTrips) {
   EXPECT_EQ(a.pose().cm, b.pose().cm);
   EXPECT_EQ(a.pose().heading_rad, b.pose().heading_rad);
   EXPECT_THROW(b.restore(std::vector<double>(3, 0.0)), std::invalid_argument);
+}
+
+// A body drawn with many midline intervals samples the same outline as the usual 200: the
+// search's per-block buffer once had room for 520 intervals and overflowed past them (here
+// 1200 intervals, 150 blocks of 8).
+TEST(SwimmerFishBody, FineMidlineSamplesTheSameOutline) {
+  const Case c = load("ht.json");
+  FishOptions o;
+  o.length_m = c.length_m, o.period_s = c.kinematics.T_s, o.initial_heading_rad = 0.3;
+  FishBody usual(DeformingBody(c.kinematics, c.body, 200), o);
+  FishBody fine(DeformingBody(c.kinematics, c.body, 1200), o);
+  const double L = c.length_m;
+  usual.set_time(0.3 * c.kinematics.T_s), fine.set_time(0.3 * c.kinematics.T_s);
+  std::vector<Vec2> pts;
+  const solver::Box b = usual.bounds();
+  for (double y = b.lo_m.y() - 0.05 * L; y <= b.hi_m.y() + 0.05 * L; y += L / 97)
+    for (double x = b.lo_m.x() - 0.05 * L; x <= b.hi_m.x() + 0.05 * L; x += L / 97) pts.emplace_back(x, y);
+  std::vector<double> sd_usual(pts.size()), sd_fine(pts.size());
+  std::vector<Vec2> v_usual(pts.size()), v_fine(pts.size());
+  usual.sample(pts, sd_usual, v_usual);
+  fine.sample(pts, sd_fine, v_fine);
+  const Vec2 snout = usual.midline_world_m({0.0})[0], tail = usual.midline_world_m({1.0})[0];
+  int inside = 0, compared = 0;
+  double worst = 0.0;
+  for (size_t k = 0; k < pts.size(); ++k) {
+    // Near the outline (the solver reads sd over a few cells around it) and away from the snout
+    // (where w ∝ √s makes the first node's finite-difference w', and so the 1/√(1 + w'²)
+    // factor, depend on the node spacing), both are the outline m ± w n resolved at 200 or 1200
+    // midline nodes: equal up to the 200-node chords' error, (L/200)² κ / 8 ≈ 3e-5 L where the
+    // tail bends most, and that of interpolating w linearly (measured: at most 6e-5 L).
+    if (std::abs(sd_usual[k]) > 0.02 * L || (pts[k] - snout).norm() < 0.15 * L || (pts[k] - tail).norm() < 0.05 * L)
+      continue;
+    worst = std::max(worst, std::abs(sd_fine[k] - sd_usual[k]) / L);
+    inside += sd_fine[k] < 0, ++compared;
+  }
+  EXPECT_LT(worst, 1e-4);
+  EXPECT_GT(inside, 100);
+  EXPECT_GT(compared, 200);
+  std::printf("compared %d points (%d inside), largest difference %.2g L\n", compared, inside, worst);
+}
+
+// The records report the pose at the end of each step: the trapezoid in the recorded c.m.
+// velocities and angular velocities (docs/swimmer.md, "Time stepping"), not the placement the
+// solver predicted before it knew u^{n+1} (x^n + Δt u^n), which differs by Δt (u^{n+1} − u^n)/2.
+TEST(SwimmerFishBody, RecordsHoldTheCompletedStep) {
+  const Case c = load("ht.json");
+  const double L = c.length_m, T = c.kinematics.T_s;
+  solver::SolverConfig cfg = fish_window(c, 96, 64, 32, Vec2(0, 0), c.reynolds(), 0.005);
+  cfg.density_kg_m3 = c.fluid.density_kg_m3;
+  cfg.threads = 1;
+  solver::Simulation sim(cfg);
+  FishOptions o;
+  o.length_m = L, o.period_s = T;
+  sim.add_body(std::make_unique<FishBody>(DeformingBody(c.kinematics, c.body, 200), o));
+  const auto& f = static_cast<const FishBody&>(sim.body(0));
+  double x = 0, y = 0, heading = 0, u = 0, v = 0, omega = 0, largest_gap = 0, moved = 0;
+  for (int k = 0; k < 60; ++k) {
+    sim.step();
+    const StepRecord r = make_record(sim, f, c.fluid.density_kg_m3, Vec2(0, 0));
+    x += 0.5 * r.dt_T * (u + r.u_L_per_T), y += 0.5 * r.dt_T * (v + r.v_L_per_T);
+    heading += 0.5 * r.dt_T * (omega + r.omega_rad_per_T);
+    u = r.u_L_per_T, v = r.v_L_per_T, omega = r.omega_rad_per_T;
+    EXPECT_NEAR(r.x_L, x, 1e-13) << "step " << k;
+    EXPECT_NEAR(r.y_L, y, 1e-13) << "step " << k;
+    EXPECT_NEAR(r.heading_rad, heading, 1e-13) << "step " << k;
+    largest_gap = std::max(largest_gap, std::abs(f.pose().cm.x() / L - x));
+    moved = std::max(moved, std::abs(x));
+  }
+  // The control: the solver's placement does differ, so the check above can fail.
+  EXPECT_GT(largest_gap, 1e-9) << "moved " << moved;
 }

@@ -406,7 +406,16 @@ TEST(SwimmerSimulate, InitialSpeedIsImposed) {
   std::string cell;
   while (std::getline(ss, cell, ',')) v.push_back(std::stod(cell));
   EXPECT_NEAR(v[5], 0.5, 0.05);   // speed_L_per_T after the first step
-  EXPECT_NEAR(v[6], 30.0, 1e-6);  // heading_deg
+  // The heading at t = 0 is the one asked for: the rigid body's world midline (frame 0 of
+  // midlines.json) points along it, snout ahead of the tail.
+  const MidlineSet m = read_midlines(dir + "/midlines.json");
+  ASSERT_FALSE(m.frames.empty());
+  const Vec2 along = m.frames[0].points_m.front() - m.frames[0].points_m.back();
+  EXPECT_EQ(m.frames[0].time_s, 0.0);
+  EXPECT_NEAR(std::atan2(along.y(), along.x()) * 180.0 / std::numbers::pi, 30.0, 1e-9);
+  // The first row is the end of the first step, by which the fluid has turned the body a little
+  // (Δt ω/2: the grid is not symmetric about a 30° heading; measured 1.3e-3°).
+  EXPECT_NEAR(v[6], 30.0, 0.01);  // heading_deg
   const auto rows = read_rows(dir + "/timeseries.csv");
   EXPECT_LT(rows.back().speed, 0.9 * rows.front().speed) << "a rigid coasting body slows down";
   fs::remove_all(dir);

@@ -55,7 +55,12 @@ class FishBody final : public solver::Body {
   void restore(std::span<const double> state) override;
 
   // Current pose (c.m. in metres, heading of the c.m. frame in rad) and rigid velocities.
+  // Right after a step this is the predicted placement the solver used, x^n + Δt u^n.
   Pose pose() const { return {now_.cm_m, now_.heading_rad}; }
+  // The pose at the end of the step just taken, with the trapezoid in the velocities the coupling
+  // has found (where the next step starts from); pose() when no step is in progress. What the
+  // records and midlines report.
+  Pose step_end_pose() const;
   Vec2 velocity_m_per_s() const { return now_.velocity_m_per_s; }
   // The c.m. velocity, rigid angular momentum I_C ω (per unit density, I_C the grid's polar
   // moment the coupling divides by) and time at the start of the step in progress (or just
@@ -74,6 +79,7 @@ class FishBody final : public solver::Body {
   const DeformingBody& deforming_body() const { return body_; }
   // Midline (snout first) and half-width at the given arc lengths, world metres.
   std::vector<Vec2> midline_world_m(const std::vector<double>& s_L) const;
+  std::vector<Vec2> midline_world_m(const std::vector<double>& s_L, const Pose& pose) const;
   std::vector<Vec2> outline_world_m() const;
 
  private:
@@ -86,6 +92,7 @@ class FishBody final : public solver::Body {
     double inertia_m4 = 0.0;  // I_C / ρ: the grid's polar moment at the last coupling
   };
   void update_geometry();
+  Kinematic completed(const Kinematic& step_end) const;
 
   DeformingBody body_;
   FishOptions options_;
