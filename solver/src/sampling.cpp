@@ -152,7 +152,7 @@ struct Reader {
 };
 }  // namespace
 
-void Simulation::save_checkpoint(const std::string& path) const {
+std::string Simulation::checkpoint_bytes() const {
   std::string out(kMagic, sizeof kMagic);
   put<std::int32_t>(out, cfg_.nx);
   put<std::int32_t>(out, cfg_.ny);
@@ -166,6 +166,11 @@ void Simulation::save_checkpoint(const std::string& path) const {
   put_vec(out, p_);
   put<std::uint32_t>(out, static_cast<std::uint32_t>(bodies_.size()));
   for (const auto& b : bodies_) put_vec(out, b->state());
+  return out;
+}
+
+void Simulation::save_checkpoint(const std::string& path) const {
+  const std::string out = checkpoint_bytes();
   // Temp file in the same folder, then rename: a crash mid-write keeps the previous checkpoint.
   const std::string tmp = path + ".tmp";
   {
@@ -183,7 +188,10 @@ void Simulation::load_checkpoint(const std::string& path) {
   if (!f) throw std::runtime_error("checkpoint " + path + ": cannot open");
   std::stringstream ss;
   ss << f.rdbuf();
-  const std::string data = ss.str();
+  restore_checkpoint_bytes(ss.str(), path);
+}
+
+void Simulation::restore_checkpoint_bytes(const std::string& data, const std::string& path) {
   if (data.size() < sizeof kMagic || std::memcmp(data.data(), kMagic, sizeof kMagic) != 0)
     throw std::runtime_error("checkpoint " + path + ": not a koi solver checkpoint");
   Reader r{data, path, sizeof kMagic};

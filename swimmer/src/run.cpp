@@ -1,8 +1,8 @@
 // The `koi simulate` run, in the order it happens: check the inputs, build the body, start the
 // solver in a window around the fish, step (recording, guarding, checkpointing), average the
-// cycles and write the outputs of docs/swimmer.md. Everything written is atomic; a checkpoint is
-// the solver's binary state plus the records so far (timeseries.csv, midlines.json) and
-// checkpoint.json, which is written last and names the time they all agree on.
+// cycles and write the outputs of docs/swimmer.md. Everything written is atomic. The checkpoint
+// is one file (run_checkpoint.hpp) and the outputs are rewritten from what it holds, so a run
+// killed at any moment and resumed writes what the uninterrupted run writes.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -15,6 +15,7 @@
 
 #include "koi/solver_output.hpp"
 #include "koi/swimmer.hpp"
+#include "run_checkpoint.hpp"
 #include "run_outputs.hpp"
 
 namespace koi::swimmer {
@@ -74,26 +75,24 @@ Setup resolve_settings(const Case& c, const std::string& case_path, const Simula
   return s;
 }
 
-// What a checkpoint may only be resumed with: the case's physics and the settings that change
-// the numbers (not when to stop, like --cycles).
+// What a checkpoint may only be resumed with: the case's physics and every setting that changes
+// the numbers (not when to stop, like --cycles or the periodic tolerance), as a SHA-256.
 std::string run_fingerprint(const Case& c, const SimulateOptions& o, const Setup& s) {
   json fp = case_to_json(c);
-  fp["koi_simulate"] = {s.cells, s.domain_L, o.initial_speed_L_per_s, o.initial_heading_deg, o.cfl,
-                        o.initial_cm_L.x(), o.initial_cm_L.y()};
   fp.erase("provenance");
-  fp["simulation"].erase("periodic_tolerance");  // when to stop, like --cycles: not the physics
-  fp["simulation"].erase("domain_height_L");
-  // Appended only when not the old fixed aspect ratio, so earlier run folders still resume.
-  if (s.domain_h_L != 0.5 * s.domain_L) fp["koi_simulate"].push_back(s.domain_h_L);
-  // Folders run before the edge width was an option had 1 cell; the width is always in now,
-  // so they are refused rather than resumed with another edge.
-  fp["koi_simulate"].push_back({"edge_width_cells", o.edge_width_cells});
-  // Appended only when not the long-standing two, so earlier folders still resume.
-  if (o.penalization_passes != 2) fp["koi_simulate"].push_back({"penalization_passes", o.penalization_passes});
-  // The far field goes into the fingerprint only when closed, so earlier open folders still resume.
-  fp["simulation"].erase("far_field");
-  if (s.far_field == FarField::closed) fp["koi_simulate"].push_back({"far_field", far_field_name(s.far_field)});
-  return std::to_string(std::hash<std::string>{}(fp.dump()));
+  fp["simulation"].erase("periodic_tolerance");
+  fp["simulation"].erase("cycles");
+  fp["koi_simulate"] = {{"cells_per_length", s.cells},
+                        {"domain_L", s.domain_L},
+                        {"domain_height_L", s.domain_h_L},
+                        {"initial_speed_L_per_s", o.initial_speed_L_per_s},
+                        {"initial_heading_deg", o.initial_heading_deg},
+                        {"initial_cm_L", {o.initial_cm_L.x(), o.initial_cm_L.y()}},
+                        {"cfl", o.cfl},
+                        {"edge_width_cells", o.edge_width_cells},
+                        {"penalization_passes", o.penalization_passes},
+                        {"far_field", far_field_name(s.far_field)}};
+  return sha256_hex(fp.dump());
 }
 
 // ---- start the solver ----------------------------------------------------------------------
@@ -185,6 +184,8 @@ class SwimmingRun {
   void check_periodic(double t_T);
   void write_due_snapshots(double t_T);
   void add_midline();
+  void add_midline_frame(double time_s, std::vector<Vec2> points_m);
+  void remove_leftovers() const;
   void write_records();
   void checkpoint();
   std::string kept() const;
@@ -231,10 +232,14 @@ SwimmingRun::SwimmingRun(const Case& c, const std::string& case_path, const Simu
 // ---- records, checkpoints ------------------------------------------------------------------
 
 void SwimmingRun::add_midline() {
+  add_midline_frame(fish_.time_s(), fish_.midline_world_m(s_pts_, fish_.step_end_pose()));  // where the records put the c.m.
+}
+
+void SwimmingRun::add_midline_frame(double time_s, std::vector<Vec2> points_m) {
   MidlineFrame f;
   f.frame = static_cast<int>(mids_.frames.size());
-  f.time_s = fish_.time_s();
-  f.points_m = fish_.midline_world_m(s_pts_, fish_.step_end_pose());  // where the records put the c.m.
+  f.time_s = time_s;
+  f.points_m = std::move(points_m);
   for (size_t k = 0; k < s_pts_.size(); ++k) {
     f.points_px.emplace_back(f.points_m[k].x() * mids_.pixels_per_metre, -f.points_m[k].y() * mids_.pixels_per_metre);
     f.half_width_px.push_back(c_.body.half_width_L(s_pts_[k]) * L_ * mids_.pixels_per_metre);
@@ -249,13 +254,20 @@ void SwimmingRun::write_records() {
   write_midlines(mids_, file("midlines.json").string());
 }
 
+// The checkpoint is written first and alone decides what a resumed run starts from; the outputs
+// are then rewritten from the same records (a kill between the two leaves outputs that the
+// resumed run rewrites).
 void SwimmingRun::checkpoint() {
+  RunCheckpoint k;
+  k.fingerprint = s_.fingerprint;
+  k.t_T = sim_.time_s() / T_;
+  k.next_snapshot = next_snapshot_, k.next_midline_T = next_mid_T_, k.next_checkpoint_T = next_ckpt_T_;
+  k.wall_s = res_.wall_s;
+  k.records = rec_;
+  for (const auto& f : mids_.frames) k.midlines.push_back({f.time_s, f.points_m});
+  k.solver_state = sim_.checkpoint_bytes();
+  write_run_checkpoint(file("checkpoint.bin").string(), k);
   write_records();
-  sim_.save_checkpoint(file("checkpoint.bin").string());
-  json j = {{"format", "koi.simulate-checkpoint/1"}, {"fingerprint", s_.fingerprint}, {"t_T", sim_.time_s() / T_},
-            {"next_snapshot", next_snapshot_}, {"next_midline_T", next_mid_T_}, {"next_checkpoint_T", next_ckpt_T_},
-            {"wall_s", res_.wall_s}};
-  write_file_atomic(file("checkpoint.json").string(), j.dump(2));
 }
 
 // The end of an error message: where the last checkpoint is.
@@ -266,30 +278,35 @@ std::string SwimmingRun::kept() const {
   return "; last checkpoint kept in " + file("checkpoint.bin").string() + m;
 }
 
+// Temporary files of writes a kill interrupted (write_file_atomic's <name>.tmp.<pid>, the
+// solver's <name>.tmp), and the checkpoint.json older versions wrote next to checkpoint.bin.
+void SwimmingRun::remove_leftovers() const {
+  std::error_code ec;
+  std::vector<fs::path> stale;
+  for (const fs::path& d : {fs::path(dir_), fs::path(dir_) / "snapshots"})
+    for (const auto& e : fs::directory_iterator(d, ec))
+      if (const std::string n = e.path().filename().string();
+          n.find(".tmp.") != std::string::npos || n.ends_with(".tmp"))
+        stale.push_back(e.path());
+  for (const auto& p : stale) fs::remove(p, ec);
+  fs::remove(file("checkpoint.json"), ec);
+}
+
 bool SwimmingRun::resume() {
-  const std::string ckpt_json = file("checkpoint.json").string();
-  if (o_.restart || !fs::exists(ckpt_json)) return false;
-  json j;
-  try {
-    j = json::parse(read_file(ckpt_json));
-  } catch (const std::exception& e) {
-    throw std::runtime_error(ckpt_json + ": unreadable checkpoint (" + e.what() + "); use --restart");
-  }
-  if (j.value("fingerprint", "") != s_.fingerprint)
-    throw std::runtime_error(dir_ + ": holds a checkpoint of a different case or settings; use --restart or another -o");
-  const double t_T = j.at("t_T").get<double>();
-  sim_.load_checkpoint(file("checkpoint.bin").string());
-  rec_ = read_timeseries(file("timeseries.csv").string(), t_T);
-  MidlineSet old = read_midlines(file("midlines.json").string());
-  for (auto& f : old.frames)
-    if (f.time_s <= t_T * T_ * (1 + 1e-7) + 1e-12) mids_.frames.push_back(std::move(f));
-  next_snapshot_ = j.at("next_snapshot").get<size_t>();
-  next_mid_T_ = j.at("next_midline_T").get<double>();
-  next_ckpt_T_ = j.at("next_checkpoint_T").get<double>();
-  res_.resumed = true, res_.resumed_from_T = t_T;
-  res_.wall_s = j.value("wall_s", 0.0);
-  last_ckpt_T_ = t_T;
-  check_periodic(t_T);
+  const std::string path = file("checkpoint.bin").string();
+  if (o_.restart || !fs::exists(path)) return false;
+  RunCheckpoint k = read_run_checkpoint(path, s_.fingerprint);
+  sim_.restore_checkpoint_bytes(k.solver_state, path);
+  rec_ = std::move(k.records);
+  for (auto& m : k.midlines) add_midline_frame(m.time_s, std::move(m.points_m));
+  next_snapshot_ = k.next_snapshot;
+  next_mid_T_ = k.next_midline_T;
+  next_ckpt_T_ = k.next_checkpoint_T;
+  res_.resumed = true, res_.resumed_from_T = k.t_T;
+  res_.wall_s = k.wall_s;
+  last_ckpt_T_ = k.t_T;
+  remove_leftovers();
+  check_periodic(k.t_T);
   return true;
 }
 
@@ -316,7 +333,9 @@ void SwimmingRun::start_from_rest() {
   }
   add_midline();
   next_mid_T_ = o_.midline_every_T;
-  for (const char* f : {"timeseries.csv", "trajectory.csv", "midlines.json", "result.json"}) fs::remove(file(f));
+  for (const char* f : {"timeseries.csv", "trajectory.csv", "midlines.json", "result.json", "checkpoint.bin"})
+    fs::remove(file(f));
+  remove_leftovers();
 }
 
 // ---- the step loop -------------------------------------------------------------------------
@@ -416,7 +435,7 @@ bool SwimmingRun::step_to_end() {
   auto last_progress = loop0;
   const double wall_before = res_.wall_s;
   while (sim_.time_s() / T_ < s_.end_T - 1e-9) {
-    if (o_.stop && o_.stop->load()) {
+    if ((o_.stop && o_.stop->load()) || (o_.stop_after_steps > 0 && sim_.step_count() >= o_.stop_after_steps)) {
       checkpoint();
       res_.steps = sim_.step_count();
       return false;

@@ -4,10 +4,7 @@
 
 #include <cmath>
 #include <cstdio>
-#include <fstream>
 #include <numbers>
-#include <sstream>
-#include <stdexcept>
 
 namespace koi::swimmer::detail {
 using json = nlohmann::json;
@@ -64,33 +61,6 @@ std::string trajectory_csv(const std::vector<StepRecord>& rec, double L, double 
     traj.append(fmt(r.heading_rad * kDeg)).push_back('\n');
   }
   return traj;
-}
-
-std::vector<StepRecord> read_timeseries(const std::string& path, double upto_T) {
-  std::ifstream in(path);
-  std::string line;
-  std::vector<StepRecord> rec;
-  if (!std::getline(in, line) || line != kColumns)
-    throw std::runtime_error(path + ": not a timeseries written by this version of koi simulate");
-  while (std::getline(in, line)) {
-    std::vector<double> v;
-    std::stringstream ss(line);
-    std::string cell;
-    while (std::getline(ss, cell, ',')) v.push_back(std::stod(cell));
-    if (v.size() != 30) throw std::runtime_error(path + ": malformed row '" + line + "'");
-    StepRecord r;
-    r.t_T = v[0], r.x_L = v[1], r.y_L = v[2], r.u_L_per_T = v[3], r.v_L_per_T = v[4];
-    r.speed_L_per_T = v[5], r.heading_rad = v[6] / kDeg, r.C_T = v[8], r.C_Tp = v[9], r.C_Tf = v[10];
-    r.C_L = v[11], r.C_M = v[12], r.C_P = v[13], r.omega_rad_per_T = v[16], r.C_T_penalization = v[17];
-    r.a2 = v[18], r.area_L2 = v[19], r.inertia_L4 = v[20], r.dt_T = v[21];
-    r.C_T_surface = v[22], r.C_Tf_surface = v[23], r.C_L_surface = v[24], r.C_M_surface = v[25];
-    r.C_P_penalization = v[26], r.inertia_grid_L4 = v[27], r.window_drift_L_per_T = v[28];
-    r.area_y_L2 = v[29];
-    r.C_Tp_thrust = std::max(r.C_Tp, 0.0);
-    if (r.t_T > upto_T * (1 + 1e-7) + 1e-9) break;  // the CSV keeps 9 digits
-    rec.push_back(r);
-  }
-  return rec;
 }
 
 json averages_json(const CycleAverages& a) {

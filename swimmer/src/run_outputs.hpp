@@ -17,8 +17,6 @@ std::string timeseries_csv(const std::vector<StepRecord>& records, double cycle_
                            double heading0_rad);
 // The c.m. path in SI units (t_s, x_m, y_m, heading_deg).
 std::string trajectory_csv(const std::vector<StepRecord>& records, double length_m, double period_s);
-// Reads back the rows of a timeseries.csv up to t/T = upto_T (9 digits).
-std::vector<StepRecord> read_timeseries(const std::string& path, double upto_T);
 // One cycle's averages as result.json writes them (NaN as null).
 nlohmann::json averages_json(const CycleAverages& a);
 

@@ -9,3 +9,17 @@ target_compile_definitions(koi_swimmer_tests PRIVATE
   KOI_SHARED_DATA_DIR="${KOI_SHARED_DATA_DIR}")
 gtest_discover_tests(koi_swimmer_tests TEST_PREFIX "swimmer." DISCOVERY_TIMEOUT 60
   PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=passive")
+
+# koi simulate killed with SIGKILL and resumed (test_crash_resume.cpp): a few kills on a coarse
+# grid by default, twelve on a finer one under the label `heavy`.
+foreach(t koi_swimmer_crash_tests koi_swimmer_crash_heavy_tests)
+  add_executable(${t} test_crash_resume.cpp)
+  target_link_libraries(${t} PRIVATE koi_kinematics GTest::gtest_main nlohmann_json::nlohmann_json)
+  target_compile_definitions(${t} PRIVATE KOI_BIN="$<TARGET_FILE:koi>" KOI_CASES_DIR="${CMAKE_SOURCE_DIR}/data/cases")
+  add_dependencies(${t} koi)
+endforeach()
+target_compile_definitions(koi_swimmer_crash_heavy_tests PRIVATE KOI_CRASH_HEAVY)
+gtest_discover_tests(koi_swimmer_crash_tests TEST_PREFIX "swimmer." DISCOVERY_TIMEOUT 60
+  PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=passive")
+gtest_discover_tests(koi_swimmer_crash_heavy_tests TEST_PREFIX "swimmer.heavy." DISCOVERY_TIMEOUT 60
+  PROPERTIES LABELS heavy TIMEOUT 1800 ENVIRONMENT "OMP_WAIT_POLICY=passive")

@@ -153,8 +153,9 @@ TEST(SwimmerSimulate, CoarseHalfTailBeatTurnsClockwise) {
   fs::remove_all(dir);
 }
 
-// Stopping (as Ctrl-C does) and running again continues from the checkpoint and gives the same
-// time series as the uninterrupted run, digit for digit.
+// Stopping (as Ctrl-C does) at a known step and running again continues from the checkpoint
+// and writes what the uninterrupted run writes, digit for digit: the rows already written are
+// not rebuilt from their 9 printed digits (the checkpoint keeps them at full precision).
 TEST(SwimmerSimulate, ResumeReproducesTheUninterruptedRun) {
   Case c = load("ht.json");
   c.kinematics.burst_envelope.coast_T = 0.25;  // a one-T cycle keeps the test short
@@ -164,34 +165,45 @@ TEST(SwimmerSimulate, ResumeReproducesTheUninterruptedRun) {
   o.domain_length_L = 2.5;
   o.threads = 1;
   o.checkpoint_every_T = 0.1;
-  o.snapshot_phases_T = {};
+  o.snapshot_phases_T = {0.5};
   const std::string a = temp_dir("resume_a"), b = temp_dir("resume_b");
-  simulate(c, "ht.json", o, a);
-  std::atomic<bool> stop{false};
-  o.stop = &stop;
-  o.progress = [&](const SimulateOptions::Progress& p) {
-    if (p.t_T > 0.2) stop = true;
-  };
-  SimulateResult first = simulate(c, "ht.json", o, b);
-  o.stop = nullptr;
-  o.progress = {};
-  SimulateResult second = simulate(c, "ht.json", o, b);
+  const SimulateResult whole = simulate(c, "ht.json", o, a);
+  ASSERT_TRUE(whole.finished);
+  o.stop_after_steps = whole.steps / 3;  // between two checkpoints, not on one
+  const SimulateResult first = simulate(c, "ht.json", o, b);
+  ASSERT_FALSE(first.finished) << "the run was to stop at step " << o.stop_after_steps;
+  EXPECT_EQ(first.steps, o.stop_after_steps);
+  o.stop_after_steps = 0;
+  const SimulateResult second = simulate(c, "ht.json", o, b);
+  ASSERT_TRUE(second.resumed) << "the second run started over instead of resuming";
   ASSERT_TRUE(second.finished);
-  if (!first.finished) {
-    EXPECT_TRUE(second.resumed);
-    EXPECT_GT(second.resumed_from_T, 0.2);
-  }
-  EXPECT_EQ(slurp(a + "/timeseries.csv"), slurp(b + "/timeseries.csv"));
+  EXPECT_GT(second.resumed_from_T, 0.0);
+  EXPECT_EQ(second.steps, whole.steps);
+  for (const char* f : {"timeseries.csv", "trajectory.csv", "midlines.json", "snapshots/vorticity_phase_0.500.vtk"})
+    EXPECT_TRUE(slurp(a + "/" + f) == slurp(b + "/" + f)) << f;
+  auto without_wall_time = [](const std::string& dir) {
+    auto j = nlohmann::json::parse(slurp(dir + "/result.json"));
+    j.erase("wall_s"), j.erase("wall_s_per_T");
+    return j.dump();
+  };
+  EXPECT_EQ(without_wall_time(a), without_wall_time(b));
   // A different setting in the same folder is refused rather than mixed in.
   fs::remove(fs::path(b) / "result.json");
-  auto refused = [&](const SimulateOptions& other) {
-    return error_of([&] { simulate(c, "ht.json", other, b); }).find("--restart") != std::string::npos;
-  };
+  auto refusal = [&](const SimulateOptions& other) { return error_of([&] { simulate(c, "ht.json", other, b); }); };
   SimulateOptions finer = o, more_passes = o;
   finer.cells_per_length = 48;
   more_passes.penalization_passes = 3;
-  EXPECT_TRUE(refused(finer));
-  EXPECT_TRUE(refused(more_passes));
+  EXPECT_NE(refusal(finer).find("--restart"), std::string::npos);
+  EXPECT_NE(refusal(more_passes).find("--restart"), std::string::npos);
+  // A folder checkpointed by an older koi simulate (the solver's file alone, with a
+  // checkpoint.json beside it) is refused with a message that says so, and left as it was.
+  const std::string old_bin = std::string("KOICKPT1") + std::string(64, '\0');
+  std::ofstream(b + "/checkpoint.bin", std::ios::binary) << old_bin;
+  std::ofstream(b + "/checkpoint.json") << "{}";
+  const std::string m = refusal(o);
+  EXPECT_NE(m.find("older koi simulate"), std::string::npos) << m;
+  EXPECT_NE(m.find("--restart"), std::string::npos) << m;
+  EXPECT_EQ(slurp(b + "/checkpoint.bin"), old_bin);
   fs::remove_all(a), fs::remove_all(b);
 }
 

@@ -256,6 +256,10 @@ class Simulation {
   // the uninterrupted run bit for bit (same thread count, same build).
   void save_checkpoint(const std::string& path) const;
   void load_checkpoint(const std::string& path);
+  // The same state as bytes, for a driver that keeps it in a checkpoint of its own together with
+  // its records (koi simulate); `name` is the file named in error messages.
+  std::string checkpoint_bytes() const;
+  void restore_checkpoint_bytes(const std::string& data, const std::string& name);
 
  private:
   void fill_ghosts(std::vector<double>& u, std::vector<double>& v) const;

@@ -212,6 +212,9 @@ struct SimulateOptions {
   bool restart = false;            // ignore an existing checkpoint
   int threads = 0;
   const std::atomic<bool>* stop = nullptr;
+  // Stop as on `stop` (checkpointed, resumable) once the solver has taken this many steps in all;
+  // 0: never. Lets a test resume from a known step.
+  long stop_after_steps = 0;
   struct Progress {
     double t_T, end_T, steps_per_s, eta_s;
   };
