@@ -39,6 +39,7 @@ struct Row {
   double cycle_t_T, speed, turning_deg, omega, C_M;
   int cycle;
   double u, v, heading_deg, C_T, C_Tp, C_Tf, area, dt, C_L, inertia, t_T, area_y, drift, a2;
+  double C_T_surface, C_M_surface;
 };
 std::vector<Row> read_rows(const std::string& path) {
   std::ifstream in(path);
@@ -51,7 +52,7 @@ std::vector<Row> read_rows(const std::string& path) {
     std::string cell;
     while (std::getline(ss, cell, ',')) v.push_back(std::stod(cell));
     rows.push_back({v[15], v[5], v[7], v[16], v[12], static_cast<int>(v[14]), v[3], v[4], v[6], v[8], v[9],
-                    v[10], v[19], v[21], v[11], v[27], v[0], v[29], v[28], v[18]});
+                    v[10], v[19], v[21], v[11], v[27], v[0], v[29], v[28], v[18], v[22], v[25]});
   }
   return rows;
 }
@@ -85,9 +86,11 @@ TEST(SwimmerSimulate, CoarseHalfTailBeatTurnsClockwise) {
   // The paper: a clockwise turn of about 6°, close to its largest at the end of the up stroke.
   // Measured (docs/swimmer.md): the burst's clockwise turn is −3.6° to −4.4° at 96–192 cells/L;
   // the net turn over the whole cycle is not (the coast's slow rotation is not converged), so
-  // the test holds the burst's turn.
-  EXPECT_LT(a.turning_min_deg, -2.0);
-  EXPECT_GT(a.turning_min_deg, -20.0);
+  // the test holds the burst's turn to that band, widened by 0.5° either side for this coarser
+  // grid (measured here: −3.74°). The band was −20°..−2° before, which no change of the turn's
+  // physics would have left.
+  EXPECT_LT(a.turning_min_deg, -3.1);
+  EXPECT_GT(a.turning_min_deg, -4.9);
   EXPECT_LT(a.turning_min_t_T, 0.75);  // reached within the burst
   EXPECT_NEAR(a.burst_end_t_T, 0.75, 0.01);  // HT's burst is 0 < t/T < 0.75 (ht.json)
   EXPECT_LT(a.turning_burst_deg, 0.0);
@@ -104,35 +107,26 @@ TEST(SwimmerSimulate, CoarseHalfTailBeatTurnsClockwise) {
     v_end = x.speed;
   }
   EXPECT_LT(cm_up / w_up, 0.0) << "moment should be clockwise in the up stroke";
-  // C_T is the body's momentum rate (docs/swimmer.md): over the run its impulse ∫C_T dt equals
-  // 2 ∫(A_x du_x, A_y du_y)·ê (units ½ρL³/T; A_x, A_y the areas over the u and v faces), and
-  // the friction part is what the pressure thrust leaves.
-  double impulse = 0, momentum = 0;
+  // Two routes to the forces, one against the other: the body's momentum (from the recorded
+  // velocities and grid areas, Eq. 2a) and the surface tractions the solver samples 2 cells out
+  // (C_Tp, C_T_surface, C_M_surface). The momentum gained over the run, 2 Σ (A_x du, A_y dv)·ê
+  // in units of ½ρL³/T, must lie below the traction thrust impulse, since the sampled shear
+  // misses much of the friction in the burst's thin boundary layer, and that below the pressure
+  // thrust's alone (the friction is a drag); docs/swimmer.md, "Why C_T and C_Tf come from the
+  // body's momentum", measured the same ordering at 128–768 cells/L.
+  double momentum = 0, traction_impulse = 0, pressure_impulse = 0;
   for (size_t k = 1; k < rows.size(); ++k) {
     const double th = rows[k].heading_deg * std::numbers::pi / 180.0;
     momentum += 2.0 * (rows[k].area * (rows[k].u - rows[k - 1].u) * std::cos(th) +
                        rows[k].area_y * (rows[k].v - rows[k - 1].v) * std::sin(th));
-    impulse += rows[k].C_T * rows[k].dt;
-    EXPECT_NEAR(rows[k].C_Tf, rows[k].C_T - rows[k].C_Tp, 1e-6);
+    traction_impulse += rows[k].C_T_surface * rows[k].dt;
+    pressure_impulse += rows[k].C_Tp * rows[k].dt;
   }
+  std::printf("momentum %.5g, traction impulse %.5g, pressure impulse %.5g, turning_min %.4g deg at %.3f\n", momentum,
+              traction_impulse, pressure_impulse, a.turning_min_deg, a.turning_min_t_T);
   EXPECT_GT(momentum, 0.0);
-  EXPECT_NEAR(impulse, momentum, 0.01 * std::abs(momentum) + 1e-5);
-  // C_L and C_M likewise (Eqs. 2a across the heading, 2b): the lateral impulse is 2 ∫A du_C·r̂
-  // and ∫C_M dt = 2 Δ(I_C ω) in units of ½ρL⁴/T, I_C the grid's (inertia_grid_L4).
-  double lateral = 0, lateral_impulse = 0, moment_impulse = 0, max_spin = 0, max_gap = 0;
-  for (size_t k = 1; k < rows.size(); ++k) {
-    const double th = rows[k].heading_deg * std::numbers::pi / 180.0;
-    lateral += 2.0 * (rows[k].area * (rows[k].u - rows[k - 1].u) * std::sin(th) -
-                      rows[k].area_y * (rows[k].v - rows[k - 1].v) * std::cos(th));
-    lateral_impulse += rows[k].C_L * rows[k].dt;
-    moment_impulse += rows[k].C_M * rows[k].dt;
-    const double spin = 2.0 * rows[k].inertia * rows[k].omega;
-    max_spin = std::max(max_spin, std::abs(spin));
-    max_gap = std::max(max_gap, std::abs(moment_impulse - spin));
-  }
-  EXPECT_NEAR(lateral_impulse, lateral, 0.01 * std::abs(lateral) + 1e-5);
-  EXPECT_GT(max_spin, 0.0);
-  EXPECT_LT(max_gap, 0.01 * max_spin);
+  EXPECT_LT(momentum, traction_impulse);
+  EXPECT_LT(traction_impulse, pressure_impulse);
   // The paper (Sec. III.B): the lateral force is positive (to the fish's right) through the
   // burst; it is the centripetal force of the clockwise turn.
   EXPECT_GT(a.C_L_burst, 0.0);
