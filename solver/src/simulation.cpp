@@ -17,7 +17,9 @@
 namespace koi::solver {
 namespace {
 
-// Third-order upwind-biased derivative times h (Kawamura & Kuwahara; CubismUP-2D's advection).
+// h ∂f/∂x by the plain third-order upwind-biased stencil (leading error h⁴ f⁗/12, a fourth-
+// difference dissipation). Not Kawamura & Kuwahara's scheme, which is a fourth-order central
+// difference with a separate 3|a|h³ f⁗ dissipation term.
 inline double upwind3(double a, double m2, double m1, double c, double p1, double p2) {
   return a > 0 ? (2.0 * p1 + 3.0 * c - 6.0 * m1 + m2) / 6.0
                : (-p2 + 6.0 * p1 - 3.0 * c - 2.0 * m1) / 6.0;
