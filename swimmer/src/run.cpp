@@ -518,13 +518,17 @@ void check_case(const Case& c, const std::string& path) {
   if (!(k.lambda_L > 0)) bad("wave length lambda_L must be positive");
   if (!(k.A_max_L >= 0) || k.A_max_L > 0.5) bad("A_max_L must lie in [0, 0.5]");
   if (!(k.burst_envelope.cycle_T() > 0)) bad("burst_T + coast_T must be positive");
-  // The outline must not fold over itself: |curvature| · w < 1 everywhere over a cycle.
+  // The outline must not fold over itself: it does where |curvature| · w reaches 1. The limit
+  // keeps a margin below that, which 65 instants of a cycle and 200 midline nodes could otherwise
+  // just miss between them.
+  constexpr double kFoldLimit = 0.95;
   const double cyc = k.burst_envelope.cycle_T();
+  const DeformingBody body(k, c.body, 200);  // one body: its recoil-angle table grows with t
   for (int q = 0; q <= 64; ++q) {
     const double t = k.burst_envelope.onset_T + cyc * q / 64.0;
     BodyState st;
     try {
-      st = DeformingBody(k, c.body, 200).at(t);
+      st = body.at(t);
     } catch (const std::exception& e) {
       bad(std::string("the body cannot make this deformation: ") + e.what());
     }
@@ -532,12 +536,12 @@ void check_case(const Case& c, const std::string& path) {
     for (size_t i = 1; i + 1 < n; ++i) {
       const Vec2 dt = st.tangent[i + 1] - st.tangent[i - 1];
       const double kappa = dt.norm() / (st.s_L[i + 1] - st.s_L[i - 1]);
-      if (kappa * st.half_width_L[i] >= 0.95) {
-        char m[200];
+      if (kappa * st.half_width_L[i] >= kFoldLimit) {
+        char m[240];
         std::snprintf(m, sizeof m,
-                      "the body folds over itself at s = %.3f L, t/T = %.3f (curvature x half-width = %.2f >= 1); "
-                      "reduce A_max_L or increase lambda_L",
-                      st.s_L[i], t, kappa * st.half_width_L[i]);
+                      "the body folds over itself at s = %.3f L, t/T = %.3f (curvature x half-width = %.2f, at or above "
+                      "the limit %.2f; the outline folds at 1); reduce A_max_L or increase lambda_L",
+                      st.s_L[i], t, kappa * st.half_width_L[i], kFoldLimit);
         bad(m);
       }
     }

@@ -149,7 +149,7 @@ TEST(SwimmerCrash, KilledRunsResumeToTheUninterruptedFolder) {
   // run dropped the rows in between.
   expect_kills_leave_no_trace(run, {{Moment::checkpoint_just_written, 5},
                                     {Moment::checkpoint_being_written, 0},
-                                    {Moment::after_delay, 1.5},
+                                    {Moment::after_delay, 0.5},
                                     {Moment::checkpoint_just_written, 1}});
 }
 
@@ -161,7 +161,7 @@ TEST(SwimmerCrash, ManyKilledRunsResumeToTheUninterruptedFolder) {
   for (int k = 0; k < 4; ++k) {
     moments.push_back({Moment::checkpoint_just_written, 2 + k});
     moments.push_back({Moment::checkpoint_being_written, 0});
-    moments.push_back({Moment::after_delay, 1.2 + 0.37 * k});
+    moments.push_back({Moment::after_delay, 0.3 + 0.2 * k});
   }
   expect_kills_leave_no_trace(run, moments);
 }

@@ -328,6 +328,14 @@ TEST(SwimmerSimulate, ImpossibleParametersAreRefused) {
   folded.kinematics.lambda_L = 0.4;
   const std::string m = error_of([&] { check_case(folded, "folded.json"); });
   EXPECT_EQ(m.rfind("folded.json: the body ", 0), 0u) << m;
+  // Short waves of small amplitude keep the slope below 1 but bend the outline over itself
+  // (|κ| w = 0.97 at s = 0.75 L): the message states the limit it applies.
+  Case bent = c;
+  bent.kinematics.lambda_L = 0.07;
+  bent.kinematics.A_max_L = 0.011;
+  const std::string mb = error_of([&] { check_case(bent, "bent.json"); });
+  EXPECT_EQ(mb.rfind("bent.json: the body folds over itself", 0), 0u) << mb;
+  EXPECT_NE(mb.find("at or above the limit 0.95; the outline folds at 1"), std::string::npos) << mb;
   Case no_period = c;
   no_period.kinematics.T_s = 0.0;
   EXPECT_NE(error_of([&] { check_case(no_period, "p.json"); }).find("p.json: undulation period"), std::string::npos);
