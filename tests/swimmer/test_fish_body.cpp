@@ -69,6 +69,14 @@ solver::SolverConfig fish_window(const Case& c, int nx, int ny, int cells, const
   return cfg;
 }
 
+// The case's fish at the window's origin, at rest, heading +x.
+const FishBody& add_fish_at_rest(solver::Simulation& sim, const Case& c) {
+  FishOptions o;
+  o.length_m = c.length_m, o.period_s = c.kinematics.T_s;
+  return static_cast<const FishBody&>(
+      sim.body(sim.add_body(std::make_unique<FishBody>(DeformingBody(c.kinematics, c.body, 200), o))));
+}
+
 }  // namespace
 
 TEST(SwimmerFishBody, SignedDistanceMatchesOutlineOffsets) {
@@ -226,15 +234,12 @@ TEST(SwimmerFishBody, FineMidlineSamplesTheSameOutline) {
 // solver predicted before it knew u^{n+1} (x^n + Δt u^n), which differs by Δt (u^{n+1} − u^n)/2.
 TEST(SwimmerFishBody, RecordsHoldTheCompletedStep) {
   const Case c = load("ht.json");
-  const double L = c.length_m, T = c.kinematics.T_s;
+  const double L = c.length_m;
   solver::SolverConfig cfg = fish_window(c, 96, 64, 32, Vec2(0, 0), c.reynolds(), 0.005);
   cfg.density_kg_m3 = c.fluid.density_kg_m3;
   cfg.threads = 1;
   solver::Simulation sim(cfg);
-  FishOptions o;
-  o.length_m = L, o.period_s = T;
-  sim.add_body(std::make_unique<FishBody>(DeformingBody(c.kinematics, c.body, 200), o));
-  const auto& f = static_cast<const FishBody&>(sim.body(0));
+  const FishBody& f = add_fish_at_rest(sim, c);
   double x = 0, y = 0, heading = 0, u = 0, v = 0, omega = 0, largest_gap = 0, moved = 0;
   for (int k = 0; k < 60; ++k) {
     sim.step();
@@ -250,4 +255,75 @@ TEST(SwimmerFishBody, RecordsHoldTheCompletedStep) {
   }
   // The control: the solver's placement does differ, so the check above can fail.
   EXPECT_GT(largest_gap, 1e-9) << "moved " << moved;
+}
+
+// The work of the first HT burst two ways, per unit density (m⁴/s²): from the output power C_P
+// (the surface tractions' work on the deforming surface, −∮ t·u_def ds), and from the energy the
+// fluid holds, found without the tractions: in a closed, fixed window (fluid held at rest on the
+// sides, so no energy leaves) the growth of the kinetic energy of the fluid and of the body's
+// rigid motion plus what viscosity dissipates outside the body, ν ∫(1 − χ) ω² dA. The
+// deformation's own kinetic energy inside the body (½ ∫_body |u_def|², sampled on the grid) is
+// not output work and is taken off.
+struct BurstWork {
+  double from_output_power = 0, from_energy = 0;
+};
+BurstWork first_burst_work(const Case& c, int cells) {
+  const double L = c.length_m, T = c.kinematics.T_s, rho = c.fluid.density_kg_m3;
+  solver::SolverConfig cfg = fish_window(c, 3 * cells, 2 * cells, cells, Vec2(0, 0), c.reynolds(), 0.005);
+  cfg.density_kg_m3 = rho;
+  cfg.sides.fill(solver::Side::inflow);
+  cfg.follow_body = -1;
+  cfg.threads = 1;
+  solver::Simulation sim(cfg);
+  const FishBody& f = add_fish_at_rest(sim, c);
+  const double h = cfg.h_m, nu = cfg.kinematic_viscosity_m2_s;
+  auto deformation_energy = [&]() {
+    std::vector<Vec2> pts;
+    for (int j = 0; j < cfg.ny; ++j)
+      for (int i = 0; i < cfg.nx; ++i) pts.push_back(sim.origin_m() + h * Vec2(i + 0.5, j + 0.5));
+    std::vector<double> sd(pts.size());
+    std::vector<Vec2> u(pts.size());
+    f.sample(pts, sd, u);
+    double e = 0;
+    for (size_t k = 0; k < pts.size(); ++k)
+      if (sd[k] < 0) e += 0.5 * h * h * u[k].squaredNorm();
+    return e;
+  };
+  const double e0 = sim.kinetic_energy() - deformation_energy();
+  const double p0_per_rho = 0.5 * L * L * L * L / (T * T * T);
+  BurstWork w;
+  double dissipated = 0;
+  while (sim.time_s() < c.kinematics.burst_envelope.burst_T * T) {
+    sim.step();
+    const double dt = sim.last_step().dt_s;
+    w.from_output_power += make_record(sim, f, rho, Vec2(0, 0)).C_P * p0_per_rho * dt;
+    const auto omega = sim.vorticity_cells();
+    const auto chi = sim.mask_cells();
+    double eps = 0;
+    for (size_t k = 0; k < omega.size(); ++k) eps += (1.0 - chi[k]) * omega[k] * omega[k];
+    dissipated += nu * eps * h * h * dt;
+  }
+  w.from_energy = sim.kinetic_energy() - deformation_energy() - e0 + dissipated;
+  return w;
+}
+
+// The energy route misses whatever the grid dissipates beyond ν ω² (the upwind advection, the
+// blended edge's re-imposing of the body velocity), so it is a lower bound on the work that
+// closes on C_P's as the grid is refined. Measured (work from C_P / from the energy, ×1e-7
+// m⁴/s²): 32 cells/L 10.95 / 3.08, 48: 12.54 / 3.86, 64: 13.21 / 4.13, 96: 14.53 / 5.59,
+// 128: 14.53 / 6.33 (ratio 3.6, 3.2, 3.2, 2.6, 2.3; C_P's work is settled by 96). The test
+// holds the ordering and the closing gap at 48 and 96 cells/L; it does not show that the two
+// agree, which these grids cannot.
+TEST(SwimmerFishBody, OutputPowerBoundsTheEnergyGivenToTheFluid) {
+  const Case c = load("ht.json");
+  const BurstWork coarse = first_burst_work(c, 48), fine = first_burst_work(c, 96);
+  std::printf("burst work (m^4/s^2): 48 cells/L C_P %.4g energy %.4g; 96 cells/L C_P %.4g energy %.4g\n",
+              coarse.from_output_power, coarse.from_energy, fine.from_output_power, fine.from_energy);
+  for (const BurstWork& w : {coarse, fine}) {
+    EXPECT_GT(w.from_energy, 0.0);
+    EXPECT_LT(w.from_energy, w.from_output_power);
+  }
+  const double gap_coarse = coarse.from_output_power / coarse.from_energy;
+  const double gap_fine = fine.from_output_power / fine.from_energy;
+  EXPECT_LT(gap_fine, 0.9 * gap_coarse) << "the two routes should close with resolution";
 }
