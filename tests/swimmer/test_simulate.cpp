@@ -39,7 +39,7 @@ struct Row {
   double cycle_t_T, speed, turning_deg, omega, C_M;
   int cycle;
   double u, v, heading_deg, C_T, C_Tp, C_Tf, area, dt, C_L, inertia, t_T, area_y, drift, a2;
-  double C_T_surface, C_M_surface;
+  double C_T_surface, C_M_surface, x_L, y_L;
 };
 std::vector<Row> read_rows(const std::string& path) {
   std::ifstream in(path);
@@ -52,7 +52,7 @@ std::vector<Row> read_rows(const std::string& path) {
     std::string cell;
     while (std::getline(ss, cell, ',')) v.push_back(std::stod(cell));
     rows.push_back({v[15], v[5], v[7], v[16], v[12], static_cast<int>(v[14]), v[3], v[4], v[6], v[8], v[9],
-                    v[10], v[19], v[21], v[11], v[27], v[0], v[29], v[28], v[18], v[22], v[25]});
+                    v[10], v[19], v[21], v[11], v[27], v[0], v[29], v[28], v[18], v[22], v[25], v[1], v[2]});
   }
   return rows;
 }
@@ -142,6 +142,30 @@ TEST(SwimmerSimulate, CoarseHalfTailBeatTurnsClockwise) {
   const MidlineSet m = read_midlines(dir + "/midlines.json");
   ASSERT_GT(m.frames.size(), 70u);
   EXPECT_NEAR(m.frames.back().time_s, 4.0 * c.kinematics.T_s, 0.06 * c.kinematics.T_s);
+  // Each world midline is the body the kinematics module draws at that time, placed at the c.m.
+  // and heading of the row with the same time (not at the solver's predicted placement, which
+  // is up to Δt |Δu|/2 away): snout and tail tip to 1e-8 L (the CSV's 9 digits).
+  {
+    const DeformingBody body(c.kinematics, c.body, 200);
+    const double L = c.length_m, T = c.kinematics.T_s;
+    size_t row = 0, matched = 0;
+    double worst = 0.0;
+    for (const auto& f : m.frames) {
+      while (row < rows.size() && rows[row].t_T * T < f.time_s * (1 - 1e-8)) ++row;
+      if (row == rows.size() || std::abs(rows[row].t_T * T - f.time_s) > 1e-8 * T) continue;
+      const double th = rows[row].heading_deg * std::numbers::pi / 180.0;
+      const auto ends = DeformingBody::resample(body.at(f.time_s / T), {0.0, 1.0});
+      for (size_t k : {size_t{0}, size_t{1}}) {
+        const Vec2 p = ends[k];
+        const Vec2 world = L * Vec2(rows[row].x_L + std::cos(th) * p.x() - std::sin(th) * p.y(),
+                                    rows[row].y_L + std::sin(th) * p.x() + std::cos(th) * p.y());
+        worst = std::max(worst, (world - f.points_m[k == 0 ? 0 : f.points_m.size() - 1]).norm() / L);
+      }
+      ++matched;
+    }
+    EXPECT_GT(matched, 70u);
+    EXPECT_LT(worst, 1e-8) << "midlines " << worst << " L away from the recorded pose";
+  }
   const auto j = nlohmann::json::parse(slurp(dir + "/result.json"));
   EXPECT_NEAR(j["last_cycle"]["turning_deg"].get<double>(), a.turning_deg, 1e-9);
   fs::remove_all(dir);
