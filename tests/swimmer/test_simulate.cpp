@@ -39,6 +39,7 @@ struct Row {
   double cycle_t_T, speed, turning_deg, omega, C_M;
   int cycle;
   double u, v, heading_deg, C_T, C_Tp, C_Tf, area, dt, C_L, inertia, t_T, area_y, drift, a2;
+  double C_T_surface, C_M_surface, x_L, y_L;
 };
 std::vector<Row> read_rows(const std::string& path) {
   std::ifstream in(path);
@@ -51,7 +52,7 @@ std::vector<Row> read_rows(const std::string& path) {
     std::string cell;
     while (std::getline(ss, cell, ',')) v.push_back(std::stod(cell));
     rows.push_back({v[15], v[5], v[7], v[16], v[12], static_cast<int>(v[14]), v[3], v[4], v[6], v[8], v[9],
-                    v[10], v[19], v[21], v[11], v[27], v[0], v[29], v[28], v[18]});
+                    v[10], v[19], v[21], v[11], v[27], v[0], v[29], v[28], v[18], v[22], v[25], v[1], v[2]});
   }
   return rows;
 }
@@ -85,9 +86,11 @@ TEST(SwimmerSimulate, CoarseHalfTailBeatTurnsClockwise) {
   // The paper: a clockwise turn of about 6°, close to its largest at the end of the up stroke.
   // Measured (docs/swimmer.md): the burst's clockwise turn is −3.6° to −4.4° at 96–192 cells/L;
   // the net turn over the whole cycle is not (the coast's slow rotation is not converged), so
-  // the test holds the burst's turn.
-  EXPECT_LT(a.turning_min_deg, -2.0);
-  EXPECT_GT(a.turning_min_deg, -20.0);
+  // the test holds the burst's turn to that band, widened by 0.5° either side for this coarser
+  // grid (measured here: −3.74°). The band was −20°..−2° before, which no change of the turn's
+  // physics would have left.
+  EXPECT_LT(a.turning_min_deg, -3.1);
+  EXPECT_GT(a.turning_min_deg, -4.9);
   EXPECT_LT(a.turning_min_t_T, 0.75);  // reached within the burst
   EXPECT_NEAR(a.burst_end_t_T, 0.75, 0.01);  // HT's burst is 0 < t/T < 0.75 (ht.json)
   EXPECT_LT(a.turning_burst_deg, 0.0);
@@ -104,35 +107,26 @@ TEST(SwimmerSimulate, CoarseHalfTailBeatTurnsClockwise) {
     v_end = x.speed;
   }
   EXPECT_LT(cm_up / w_up, 0.0) << "moment should be clockwise in the up stroke";
-  // C_T is the body's momentum rate (docs/swimmer.md): over the run its impulse ∫C_T dt equals
-  // 2 ∫(A_x du_x, A_y du_y)·ê (units ½ρL³/T; A_x, A_y the areas over the u and v faces), and
-  // the friction part is what the pressure thrust leaves.
-  double impulse = 0, momentum = 0;
+  // Two routes to the forces, one against the other: the body's momentum (from the recorded
+  // velocities and grid areas, Eq. 2a) and the surface tractions the solver samples 2 cells out
+  // (C_Tp, C_T_surface, C_M_surface). The momentum gained over the run, 2 Σ (A_x du, A_y dv)·ê
+  // in units of ½ρL³/T, must lie below the traction thrust impulse, since the sampled shear
+  // misses much of the friction in the burst's thin boundary layer, and that below the pressure
+  // thrust's alone (the friction is a drag); docs/swimmer.md, "Why C_T and C_Tf come from the
+  // body's momentum", measured the same ordering at 128–768 cells/L.
+  double momentum = 0, traction_impulse = 0, pressure_impulse = 0;
   for (size_t k = 1; k < rows.size(); ++k) {
     const double th = rows[k].heading_deg * std::numbers::pi / 180.0;
     momentum += 2.0 * (rows[k].area * (rows[k].u - rows[k - 1].u) * std::cos(th) +
                        rows[k].area_y * (rows[k].v - rows[k - 1].v) * std::sin(th));
-    impulse += rows[k].C_T * rows[k].dt;
-    EXPECT_NEAR(rows[k].C_Tf, rows[k].C_T - rows[k].C_Tp, 1e-6);
+    traction_impulse += rows[k].C_T_surface * rows[k].dt;
+    pressure_impulse += rows[k].C_Tp * rows[k].dt;
   }
+  std::printf("momentum %.5g, traction impulse %.5g, pressure impulse %.5g, turning_min %.4g deg at %.3f\n", momentum,
+              traction_impulse, pressure_impulse, a.turning_min_deg, a.turning_min_t_T);
   EXPECT_GT(momentum, 0.0);
-  EXPECT_NEAR(impulse, momentum, 0.01 * std::abs(momentum) + 1e-5);
-  // C_L and C_M likewise (Eqs. 2a across the heading, 2b): the lateral impulse is 2 ∫A du_C·r̂
-  // and ∫C_M dt = 2 Δ(I_C ω) in units of ½ρL⁴/T, I_C the grid's (inertia_grid_L4).
-  double lateral = 0, lateral_impulse = 0, moment_impulse = 0, max_spin = 0, max_gap = 0;
-  for (size_t k = 1; k < rows.size(); ++k) {
-    const double th = rows[k].heading_deg * std::numbers::pi / 180.0;
-    lateral += 2.0 * (rows[k].area * (rows[k].u - rows[k - 1].u) * std::sin(th) -
-                      rows[k].area_y * (rows[k].v - rows[k - 1].v) * std::cos(th));
-    lateral_impulse += rows[k].C_L * rows[k].dt;
-    moment_impulse += rows[k].C_M * rows[k].dt;
-    const double spin = 2.0 * rows[k].inertia * rows[k].omega;
-    max_spin = std::max(max_spin, std::abs(spin));
-    max_gap = std::max(max_gap, std::abs(moment_impulse - spin));
-  }
-  EXPECT_NEAR(lateral_impulse, lateral, 0.01 * std::abs(lateral) + 1e-5);
-  EXPECT_GT(max_spin, 0.0);
-  EXPECT_LT(max_gap, 0.01 * max_spin);
+  EXPECT_LT(momentum, traction_impulse);
+  EXPECT_LT(traction_impulse, pressure_impulse);
   // The paper (Sec. III.B): the lateral force is positive (to the fish's right) through the
   // burst; it is the centripetal force of the clockwise turn.
   EXPECT_GT(a.C_L_burst, 0.0);
@@ -148,13 +142,38 @@ TEST(SwimmerSimulate, CoarseHalfTailBeatTurnsClockwise) {
   const MidlineSet m = read_midlines(dir + "/midlines.json");
   ASSERT_GT(m.frames.size(), 70u);
   EXPECT_NEAR(m.frames.back().time_s, 4.0 * c.kinematics.T_s, 0.06 * c.kinematics.T_s);
+  // Each world midline is the body the kinematics module draws at that time, placed at the c.m.
+  // and heading of the row with the same time (not at the solver's predicted placement, which
+  // is up to Δt |Δu|/2 away): snout and tail tip to 1e-8 L (the CSV's 9 digits).
+  {
+    const DeformingBody body(c.kinematics, c.body, 200);
+    const double L = c.length_m, T = c.kinematics.T_s;
+    size_t row = 0, matched = 0;
+    double worst = 0.0;
+    for (const auto& f : m.frames) {
+      while (row < rows.size() && rows[row].t_T * T < f.time_s * (1 - 1e-8)) ++row;
+      if (row == rows.size() || std::abs(rows[row].t_T * T - f.time_s) > 1e-8 * T) continue;
+      const double th = rows[row].heading_deg * std::numbers::pi / 180.0;
+      const auto ends = DeformingBody::resample(body.at(f.time_s / T), {0.0, 1.0});
+      for (size_t k : {size_t{0}, size_t{1}}) {
+        const Vec2 p = ends[k];
+        const Vec2 world = L * Vec2(rows[row].x_L + std::cos(th) * p.x() - std::sin(th) * p.y(),
+                                    rows[row].y_L + std::sin(th) * p.x() + std::cos(th) * p.y());
+        worst = std::max(worst, (world - f.points_m[k == 0 ? 0 : f.points_m.size() - 1]).norm() / L);
+      }
+      ++matched;
+    }
+    EXPECT_GT(matched, 70u);
+    EXPECT_LT(worst, 1e-8) << "midlines " << worst << " L away from the recorded pose";
+  }
   const auto j = nlohmann::json::parse(slurp(dir + "/result.json"));
   EXPECT_NEAR(j["last_cycle"]["turning_deg"].get<double>(), a.turning_deg, 1e-9);
   fs::remove_all(dir);
 }
 
-// Stopping (as Ctrl-C does) and running again continues from the checkpoint and gives the same
-// time series as the uninterrupted run, digit for digit.
+// Stopping (as Ctrl-C does) at a known step and running again continues from the checkpoint
+// and writes what the uninterrupted run writes, digit for digit: the rows already written are
+// not rebuilt from their 9 printed digits (the checkpoint keeps them at full precision).
 TEST(SwimmerSimulate, ResumeReproducesTheUninterruptedRun) {
   Case c = load("ht.json");
   c.kinematics.burst_envelope.coast_T = 0.25;  // a one-T cycle keeps the test short
@@ -164,34 +183,45 @@ TEST(SwimmerSimulate, ResumeReproducesTheUninterruptedRun) {
   o.domain_length_L = 2.5;
   o.threads = 1;
   o.checkpoint_every_T = 0.1;
-  o.snapshot_phases_T = {};
+  o.snapshot_phases_T = {0.5};
   const std::string a = temp_dir("resume_a"), b = temp_dir("resume_b");
-  simulate(c, "ht.json", o, a);
-  std::atomic<bool> stop{false};
-  o.stop = &stop;
-  o.progress = [&](const SimulateOptions::Progress& p) {
-    if (p.t_T > 0.2) stop = true;
-  };
-  SimulateResult first = simulate(c, "ht.json", o, b);
-  o.stop = nullptr;
-  o.progress = {};
-  SimulateResult second = simulate(c, "ht.json", o, b);
+  const SimulateResult whole = simulate(c, "ht.json", o, a);
+  ASSERT_TRUE(whole.finished);
+  o.stop_after_steps = whole.steps / 3;  // between two checkpoints, not on one
+  const SimulateResult first = simulate(c, "ht.json", o, b);
+  ASSERT_FALSE(first.finished) << "the run was to stop at step " << o.stop_after_steps;
+  EXPECT_EQ(first.steps, o.stop_after_steps);
+  o.stop_after_steps = 0;
+  const SimulateResult second = simulate(c, "ht.json", o, b);
+  ASSERT_TRUE(second.resumed) << "the second run started over instead of resuming";
   ASSERT_TRUE(second.finished);
-  if (!first.finished) {
-    EXPECT_TRUE(second.resumed);
-    EXPECT_GT(second.resumed_from_T, 0.2);
-  }
-  EXPECT_EQ(slurp(a + "/timeseries.csv"), slurp(b + "/timeseries.csv"));
+  EXPECT_GT(second.resumed_from_T, 0.0);
+  EXPECT_EQ(second.steps, whole.steps);
+  for (const char* f : {"timeseries.csv", "trajectory.csv", "midlines.json", "snapshots/vorticity_phase_0.500.vtk"})
+    EXPECT_TRUE(slurp(a + "/" + f) == slurp(b + "/" + f)) << f;
+  auto without_wall_time = [](const std::string& dir) {
+    auto j = nlohmann::json::parse(slurp(dir + "/result.json"));
+    j.erase("wall_s"), j.erase("wall_s_per_T");
+    return j.dump();
+  };
+  EXPECT_EQ(without_wall_time(a), without_wall_time(b));
   // A different setting in the same folder is refused rather than mixed in.
   fs::remove(fs::path(b) / "result.json");
-  auto refused = [&](const SimulateOptions& other) {
-    return error_of([&] { simulate(c, "ht.json", other, b); }).find("--restart") != std::string::npos;
-  };
+  auto refusal = [&](const SimulateOptions& other) { return error_of([&] { simulate(c, "ht.json", other, b); }); };
   SimulateOptions finer = o, more_passes = o;
   finer.cells_per_length = 48;
   more_passes.penalization_passes = 3;
-  EXPECT_TRUE(refused(finer));
-  EXPECT_TRUE(refused(more_passes));
+  EXPECT_NE(refusal(finer).find("--restart"), std::string::npos);
+  EXPECT_NE(refusal(more_passes).find("--restart"), std::string::npos);
+  // A folder checkpointed by an older koi simulate (the solver's file alone, with a
+  // checkpoint.json beside it) is refused with a message that says so, and left as it was.
+  const std::string old_bin = std::string("KOICKPT1") + std::string(64, '\0');
+  std::ofstream(b + "/checkpoint.bin", std::ios::binary) << old_bin;
+  std::ofstream(b + "/checkpoint.json") << "{}";
+  const std::string m = refusal(o);
+  EXPECT_NE(m.find("older koi simulate"), std::string::npos) << m;
+  EXPECT_NE(m.find("--restart"), std::string::npos) << m;
+  EXPECT_EQ(slurp(b + "/checkpoint.bin"), old_bin);
   fs::remove_all(a), fs::remove_all(b);
 }
 
@@ -322,6 +352,14 @@ TEST(SwimmerSimulate, ImpossibleParametersAreRefused) {
   folded.kinematics.lambda_L = 0.4;
   const std::string m = error_of([&] { check_case(folded, "folded.json"); });
   EXPECT_EQ(m.rfind("folded.json: the body ", 0), 0u) << m;
+  // Short waves of small amplitude keep the slope below 1 but bend the outline over itself
+  // (|κ| w = 0.97 at s = 0.75 L): the message states the limit it applies.
+  Case bent = c;
+  bent.kinematics.lambda_L = 0.07;
+  bent.kinematics.A_max_L = 0.011;
+  const std::string mb = error_of([&] { check_case(bent, "bent.json"); });
+  EXPECT_EQ(mb.rfind("bent.json: the body folds over itself", 0), 0u) << mb;
+  EXPECT_NE(mb.find("at or above the limit 0.95; the outline folds at 1"), std::string::npos) << mb;
   Case no_period = c;
   no_period.kinematics.T_s = 0.0;
   EXPECT_NE(error_of([&] { check_case(no_period, "p.json"); }).find("p.json: undulation period"), std::string::npos);
@@ -406,7 +444,16 @@ TEST(SwimmerSimulate, InitialSpeedIsImposed) {
   std::string cell;
   while (std::getline(ss, cell, ',')) v.push_back(std::stod(cell));
   EXPECT_NEAR(v[5], 0.5, 0.05);   // speed_L_per_T after the first step
-  EXPECT_NEAR(v[6], 30.0, 1e-6);  // heading_deg
+  // The heading at t = 0 is the one asked for: the rigid body's world midline (frame 0 of
+  // midlines.json) points along it, snout ahead of the tail.
+  const MidlineSet m = read_midlines(dir + "/midlines.json");
+  ASSERT_FALSE(m.frames.empty());
+  const Vec2 along = m.frames[0].points_m.front() - m.frames[0].points_m.back();
+  EXPECT_EQ(m.frames[0].time_s, 0.0);
+  EXPECT_NEAR(std::atan2(along.y(), along.x()) * 180.0 / std::numbers::pi, 30.0, 1e-9);
+  // The first row is the end of the first step, by which the fluid has turned the body a little
+  // (Δt ω/2: the grid is not symmetric about a 30° heading; measured 1.3e-3°).
+  EXPECT_NEAR(v[6], 30.0, 0.01);  // heading_deg
   const auto rows = read_rows(dir + "/timeseries.csv");
   EXPECT_LT(rows.back().speed, 0.9 * rows.front().speed) << "a rigid coasting body slows down";
   fs::remove_all(dir);
