@@ -95,10 +95,12 @@ void register_fit(CLI::App& app) {
       auto se = [&](const char* n) { const auto* p = r.find(n); return p ? p->se : 0.0; };
       std::printf("%s: %s, %s, A_max %.4g ± %.2g L, lambda %.4g ± %.2g L, T %.4g ± %.2g s, phi0 %.4g ± %.2g rad, "
                   "X0 %.3g L, RMS residual %.3g %% L, turning %.1f deg -> %s\n",
-                  a->input.c_str(), r.converged ? "converged" : "NOT CONVERGED", r.mode.c_str(), v("A_max_L"),
+                  a->input.c_str(), r.status.c_str(), r.mode.c_str(), v("A_max_L"),
                   se("A_max_L"), v("lambda_L"), se("lambda_L"), v("T_s"), se("T_s"), v("phi0_rad"), se("phi0_rad"),
                   v("X0_L"), 100 * r.rms_residual_L, r.body.turning_deg, a->output.c_str());
       for (const auto& w : r.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
+      if (r.status == "suspect")
+        for (const auto& why : r.status_reasons) std::fprintf(stderr, "suspect: %s\n", why.c_str());
       if (!r.converged) throw Error(a->input + ": " + r.message + " (result written, flagged)");
       return;
     }

@@ -528,6 +528,16 @@ FitResult fit_recording(const Recording& rec, const FitOptions& opt) {
     e.tail_beats = 0.5 * burst->half_beats;
     e.cycles = 0;
   }
+  // A fish that holds station (a flow tank) swims against water the video does not show: its
+  // ground speed is not its swimming speed.
+  if (cruise && res.frames > 1) {
+    const double net_speed = res.body.net_displacement_L / std::max(win_b - win_a, 1e-12);
+    const double wave_speed = mod.lambda_L / mod.T_s;
+    if (net_speed < 0.1 * wave_speed)
+      res.warnings.push_back("the fish holds station (net speed " + std::to_string(net_speed) + " L/s against a body wave of " +
+                             std::to_string(wave_speed) + " L/s): in a flow tank its speed through the water is the flow's, which "
+                             "the video does not show; whole-body speeds here are over the ground");
+  }
   // --- Status: the evidence against taking the numbers at face value.
   FitEvidence ev;
   // α = 0 (a1 rising from X0) and X0 = 0 (no rigid head: an eel, a larva) are shapes, not

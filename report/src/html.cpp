@@ -86,6 +86,15 @@ void parameter_table(std::ostringstream& h, const Bout& b) {
     << " s of the video, body length " << fmt(b.length_m, 4) << " m.";
   if (b.parameters_from_case) h << " The fit file has no parameter table: values are the case's, without errors.";
   h << "</p>\n";
+  // A fit that converged is not thereby right (docs/fitting.md, "Status"): say so where the
+  // numbers are shown.
+  if (!b.fit_status.empty()) {
+    h << "<p class=\"" << (b.fit_status == "ok" ? "fit-ok" : "missing") << "\">Fit status: <b>" << esc(b.fit_status) << "</b>";
+    for (std::size_t i = 0; i < b.fit_status_reasons.size(); ++i)
+      h << (i == 0 ? ": " : "; ") << esc(b.fit_status_reasons[i]);
+    if (b.fit_status != "ok") h << ". Treat the parameters above, and the simulation driven by them, with caution.";
+    h << "</p>\n";
+  }
 }
 
 void metrics_list(std::ostringstream& h, const BoutRow& r) {

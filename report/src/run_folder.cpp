@@ -80,6 +80,10 @@ void read_fit(Bout& b, const std::string& path) {
   }
   const json& f = b.fit;
   if (f.contains("mode") && f.at("mode").is_string()) b.mode = f.at("mode").get<std::string>();
+  if (f.contains("status") && f.at("status").is_string()) b.fit_status = f.at("status").get<std::string>();
+  if (f.contains("status_reasons") && f.at("status_reasons").is_array())
+    for (const auto& r : f.at("status_reasons"))
+      if (r.is_string()) b.fit_status_reasons.push_back(r.get<std::string>());
   // The simulation's t = 0 is the fitted Eq. (1)'s t = 0, which koi fit records as
   // time_origin_s (the burst onset; the first frame for cruise) and window_s as the bout's span.
   const json window = f.contains("window_s") && f.at("window_s").is_array() && f.at("window_s").size() == 2

@@ -42,6 +42,8 @@ struct Bout {
   double length_m = kNaN, T_s = kNaN;
   std::string mode;  // "MT", "HT", "cruise" or "" when the fit does not say
   double t_start_s = kNaN, t_end_s = kNaN, rms_residual_L = kNaN;
+  std::string fit_status;                  // ok, suspect, failed ("" for fits older than the status)
+  std::vector<std::string> fit_status_reasons;
   bool parameters_from_case = false;  // no fit.parameters: values from the case, no errors
   std::vector<Parameter> parameters;
   nlohmann::json fit = nlohmann::json::object();

@@ -88,6 +88,8 @@ inline void write_fit(const fs::path& dir, const std::string& name, const std::s
     f["time_origin_s"] = t0_s;
     f["window_s"] = {t0_s, t0_s + kBoutT * kT_s};
     f["residuals"] = {{"rms_L", 0.0042}, {"frame_rms_L", {0.004, 0.0044}}};
+    f["status"] = "suspect";
+    f["status_reasons"] = {"A_max_L on its bound", "T 0.35 s but the tail oscillates with period 0.3 s"};
   }
   koi::write_case(c, (dir / "fit.json").string());
 }

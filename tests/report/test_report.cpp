@@ -124,6 +124,11 @@ TEST_F(SyntheticRun, ShowsParametersWithIntervalsAndResidual) {
   EXPECT_NE(html_.find("mode <b>MT</b>"), std::string::npos);
   // A parameter held fixed by the fit has no interval.
   EXPECT_NE(html_.find("<td class=\"l\">ramp_T</td><td>0.3</td><td>fixed</td><td>n/a</td>"), std::string::npos);
+  // The fit's status and its reasons beside its numbers (b2's fit is suspect; the others carry
+  // no status, as fits written before it).
+  EXPECT_EQ(count(html_, "Fit status: <b>suspect</b>: A_max_L on its bound; T 0.35 s but the tail oscillates with period 0.3 s."),
+            1u);
+  EXPECT_EQ(count(html_, "Fit status:"), 1u);
   // Simulation results one object down are listed too.
   EXPECT_NE(html_.find(">last_cycle.C_P</td><td>0.014<"), std::string::npos);
 }
