@@ -17,6 +17,7 @@ namespace fs = std::filesystem;
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr int kMaxFrame = 1 << 30;  // frame numbers are ints
 
 // Reads fields with errors of the form "<file>: <path.to.field> <problem>".
 class Reader {
@@ -37,6 +38,8 @@ class Reader {
     if (!has(key)) fail(key, "is missing");
     const json& v = j_.at(key);
     if (!v.is_number()) fail(key, "must be a number (got " + v.dump() + ")");
+    // JSON has no NaN, but 1e999 parses as infinity.
+    if (!std::isfinite(v.get<double>())) fail(key, "must be a finite number (got " + v.dump() + ")");
     return v.get<double>();
   }
   double number(const std::string& key, double fallback) const {
@@ -51,7 +54,7 @@ class Reader {
     if (!has(key) || !j_.at(key).is_array()) fail(key, "must be an array of numbers");
     std::vector<double> out;
     for (const auto& v : j_.at(key)) {
-      if (!v.is_number()) fail(key, "must contain only numbers");
+      if (!v.is_number() || !std::isfinite(v.get<double>())) fail(key, "must contain only finite numbers");
       out.push_back(v.get<double>());
     }
     return out;
@@ -66,6 +69,19 @@ class Reader {
     double v = number(key, fallback);
     if (!(v >= 0) || !std::isfinite(v)) fail(key, "must be >= 0 (got " + fmt(v) + ")");
     return v;
+  }
+  // A value in [lo, hi]; `unset` (the fallback when absent) is allowed too.
+  double in_range(const std::string& key, double unset, double lo, double hi) const {
+    double v = number(key, unset);
+    if (v != unset && !(v >= lo && v <= hi))
+      fail(key, "must lie in " + fmt(lo) + ".." + fmt(hi) + " (got " + fmt(v) + ")");
+    return v;
+  }
+  // A whole number in [lo, hi] (or `unset`), safe to convert to int.
+  int whole(const std::string& key, int unset, int lo, int hi) const {
+    double v = in_range(key, unset, lo, hi);
+    if (v != std::floor(v)) fail(key, "must be a whole number (got " + fmt(v) + ")");
+    return static_cast<int>(v);
   }
   const json& raw() const { return j_; }
   std::string qualified(const std::string& key) const { return path_.empty() ? key : path_ + "." + key; }
@@ -117,9 +133,7 @@ BurstEnvelope read_burst_envelope(const Reader& r) {
   if (2 * e.ramp_T > e.burst_T + 1e-12)
     b.fail("ramp_T", "must be at most half of burst_T (got " + Reader::fmt(e.ramp_T) + ")");
   e.tail_beats = b.non_negative("tail_beats", 1.0);
-  double cycles = b.non_negative("cycles", 0.0);
-  if (cycles != std::floor(cycles)) b.fail("cycles", "must be a whole number");
-  e.cycles = static_cast<int>(cycles);
+  e.cycles = b.whole("cycles", 0, 0, 1000000);
   return e;
 }
 
@@ -184,7 +198,10 @@ Case case_from_json(const json& j, const std::string& source) {
   Case c;
   c.name = r.string("name", fs::path(source).stem().string());
   Reader body = r.child("body");
+  // Fish from a 4 mm larva to a whale; outside, a scale was wrong (e.g. pixels taken as metres).
   c.length_m = body.positive("length_m");
+  if (c.length_m < 1e-4 || c.length_m > 100)
+    body.fail("length_m", "must lie in 1e-4..100 m (got " + Reader::fmt(c.length_m) + ")");
   c.body = read_body_shape(body);
   if (r.has("fluid")) {
     Reader f = r.child("fluid");
@@ -209,10 +226,11 @@ Case case_from_json(const json& j, const std::string& source) {
   }
   if (r.has("simulation")) {
     Reader s = r.child("simulation");
-    c.simulation.cells_per_length = static_cast<int>(s.non_negative("cells_per_length", 0));
-    c.simulation.cycles = static_cast<int>(s.non_negative("cycles", 0));
-    c.simulation.domain_L = s.non_negative("domain_L", 0);
-    c.simulation.domain_height_L = s.non_negative("domain_height_L", 0);
+    // The ranges of koi simulate's flags (0: unset).
+    c.simulation.cells_per_length = s.whole("cells_per_length", 0, 16, 4096);
+    c.simulation.cycles = s.whole("cycles", 0, 1, 10000);
+    c.simulation.domain_L = s.in_range("domain_L", 0, 2, 100);
+    c.simulation.domain_height_L = s.in_range("domain_height_L", 0, 1, 100);
     c.simulation.reynolds = s.non_negative("reynolds", 0);
     c.simulation.periodic_tolerance = s.non_negative("periodic_tolerance", 0);
     if (c.simulation.periodic_tolerance >= 0.5)
@@ -266,6 +284,8 @@ static json parse_json_file(const std::string& path) {
     return json::parse(text);
   } catch (const json::parse_error& e) {
     throw FormatError(path + ": malformed JSON at byte " + std::to_string(e.byte));
+  } catch (const json::out_of_range&) {  // a number such as 1e999 that no double holds
+    throw FormatError(path + ": malformed JSON: a number is out of the range of a double");
   }
 }
 
@@ -273,6 +293,30 @@ Case read_case(const std::string& path) { return case_from_json(parse_json_file(
 
 void write_case(const Case& c, const std::string& path) {
   write_file_atomic(path, case_to_json(c).dump(2) + "\n");
+}
+
+std::string checked_file_name(const std::string& name, const std::string& source, const std::string& what) {
+  auto refuse = [&](const std::string& why) {
+    std::string shown;
+    for (unsigned char ch : name) {
+      if (ch < 0x20 || ch == 0x7f) {
+        char hex[8];
+        std::snprintf(hex, sizeof hex, "\\x%02x", ch);
+        shown += hex;
+      } else {
+        shown += static_cast<char>(ch);
+      }
+    }
+    throw FormatError(source + ": " + what + " \"" + shown + "\" cannot be used in a file name: " + why);
+  };
+  if (name.empty()) refuse("it is empty");
+  if (name == "." || name == "..") refuse("it names a folder");
+  if (name.size() > 200) refuse("longer than 200 bytes");
+  for (unsigned char ch : name) {
+    if (ch == '/' || ch == '\\') refuse("it holds a path separator (a name, not a path, is expected)");
+    if (ch < 0x20 || ch == 0x7f) refuse("it holds a control character");
+  }
+  return name;
 }
 
 void write_file_atomic(const std::string& path, const std::string& content) {
@@ -351,7 +395,10 @@ MidlineSet midlines_from_json(const json& j, const std::string& source) {
   for (const auto& fj : j.at("frames")) {
     Reader fr(fj, source, "frames[" + std::to_string(index++) + "]");
     MidlineFrame f;
-    f.frame = static_cast<int>(fr.number("frame"));
+    const double frame_number = fr.number("frame");
+    if (!(frame_number >= 0 && frame_number <= kMaxFrame && frame_number == std::floor(frame_number)))
+      fr.fail("frame", "must be a whole number >= 0 (got " + Reader::fmt(frame_number) + ")");
+    f.frame = static_cast<int>(frame_number);
     f.time_s = fr.number("time_s");
     f.points_px = points_from(fr, "points_px");
     f.points_m = points_from(fr, "points_m");
@@ -433,7 +480,11 @@ MidlineSet read_midlines_csv(const std::string& path) {
     while (std::getline(ls, cell, ',')) cells.push_back(cell);
     if (line.back() == ',') cells.emplace_back();
     if (cells.size() < 10) throw FormatError(path + ": line " + std::to_string(row) + ": expected 10 columns");
-    int frame = static_cast<int>(num(cells[0]));
+    const double frame_number = num(cells[0]);
+    if (!(frame_number >= 0 && frame_number <= kMaxFrame && frame_number == std::floor(frame_number)))
+      throw FormatError(path + ": line " + std::to_string(row) + ": frame must be a whole number >= 0 (got \"" +
+                        cells[0] + "\")");
+    const int frame = static_cast<int>(frame_number);
     if (m.frames.empty() || m.frames.back().frame != frame) {
       MidlineFrame f;
       f.frame = frame;

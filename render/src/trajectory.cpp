@@ -78,6 +78,8 @@ std::vector<Trajectory::Sample> Trajectory::read_samples_csv(const std::string& 
       } catch (const std::exception&) {
         throw FormatError(path + ": line " + std::to_string(row) + ": not a number: \"" + c + "\"");
       }
+      if (!std::isfinite(v.back()))  // std::stod reads "nan" and "inf"
+        throw FormatError(path + ": line " + std::to_string(row) + ": not a finite number: \"" + c + "\"");
     }
     if (v.size() <= std::max({ct, cx, cy, ch}))
       throw FormatError(path + ": line " + std::to_string(row) + ": too few columns");

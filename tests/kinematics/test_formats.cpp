@@ -3,6 +3,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <limits>
 
 #include "koi/formats.hpp"
 
@@ -98,7 +99,75 @@ INSTANTIATE_TEST_SUITE_P(
                       BadCase{"/simulation/periodic_tolerance", 0.5, "simulation.periodic_tolerance must be a fraction below 0.5"},
                       BadCase{"/simulation/periodic_tolerance", -0.01, "simulation.periodic_tolerance must be >= 0"},
                       BadCase{"/simulation/far_field", "shut", "simulation.far_field must be \"open\" or \"closed\""},
-                      BadCase{"/simulation/far_field", 1, "simulation.far_field must be a string"}));
+                      BadCase{"/simulation/far_field", 1, "simulation.far_field must be a string"},
+                      // Values koi simulate's flags refuse are refused in the case too, before any
+                      // conversion to int (1e300 cells would be undefined behaviour).
+                      BadCase{"/simulation/cells_per_length", 1e300, "simulation.cells_per_length must lie in 16..4096"},
+                      BadCase{"/simulation/cells_per_length", 8, "simulation.cells_per_length must lie in 16..4096"},
+                      BadCase{"/simulation/cells_per_length", 64.5, "simulation.cells_per_length must be a whole number"},
+                      BadCase{"/simulation/cycles", 1e12, "simulation.cycles must lie in 1..10000"},
+                      BadCase{"/simulation/domain_L", 1.5, "simulation.domain_L must lie in 2..100"},
+                      BadCase{"/simulation/domain_height_L", 1e300, "simulation.domain_height_L must lie in 1..100"},
+                      BadCase{"/kinematics/burst_envelope/cycles", 1e300, "burst_envelope.cycles must lie in 0..1e+06"},
+                      BadCase{"/body/length_m", 5e299, "body.length_m must lie in 1e-4..100 m"}));
+
+// JSON has no NaN or infinity: a number too large for a double (1e999) is refused as the file is
+// parsed, and a case built in memory (koi run builds some) is held to finite numbers too.
+TEST(CaseFormat, InfiniteNumbersAreRefused) {
+  TempDir tmp;
+  std::string text = read_file(case_path("mt"));
+  const auto at = text.find("\"T_s\"");
+  ASSERT_NE(at, std::string::npos);
+  const auto value = text.find(':', at) + 1, end = text.find_first_of(",}\n", value);
+  text.replace(value, end - value, " 1e999");
+  const std::string path = tmp.file("inf.json");
+  std::ofstream(path) << text;
+  try {
+    read_case(path);
+    ADD_FAILURE() << "accepted T_s = 1e999";
+  } catch (const FormatError& e) {
+    EXPECT_EQ(std::string(e.what()), path + ": malformed JSON: a number is out of the range of a double");
+  }
+  const nlohmann::json mt = nlohmann::json::parse(read_file(case_path("mt")));
+  for (const char* field : {"/kinematics/T_s", "/kinematics/phi0_rad", "/kinematics/bend/linear_L", "/fluid/density_kg_m3"})
+    for (double bad : {std::numeric_limits<double>::infinity(), std::numeric_limits<double>::quiet_NaN()}) {
+      nlohmann::json j = mt;
+      j[nlohmann::json::json_pointer(field)] = bad;
+      try {
+        case_from_json(j, "mem");
+        ADD_FAILURE() << "accepted " << field << " = " << bad;
+      } catch (const FormatError& e) {
+        EXPECT_NE(std::string(e.what()).find("must be a finite number"), std::string::npos) << e.what();
+      }
+    }
+}
+
+TEST(FileNames, NamesFromInputsStayOneComponent) {
+  for (const char* ok : {"bout01", "fish A (2024)", "larva.trial-3", "..x", "\u00e9t\u00e9"})
+    EXPECT_EQ(checked_file_name(ok, "m.json", "bout name"), ok);
+  const std::pair<std::string, const char*> bad[] = {
+      {"", "it is empty"},
+      {".", "it names a folder"},
+      {"..", "it names a folder"},
+      {"../../x", "path separator"},
+      {"/tmp/x", "path separator"},
+      {"a/b", "path separator"},
+      {"a\\b", "path separator"},
+      {"a\nb", "control character"},
+      {std::string("a\0b", 3), "control character"},
+      {std::string(201, 'x'), "longer than 200 bytes"}};
+  for (const auto& [name, why] : bad) {
+    try {
+      checked_file_name(name, "m.json", "bout name");
+      ADD_FAILURE() << "accepted \"" << name << "\"";
+    } catch (const FormatError& e) {
+      const std::string msg = e.what();
+      EXPECT_EQ(msg.rfind("m.json: bout name \"", 0), 0u) << msg;
+      EXPECT_NE(msg.find(why), std::string::npos) << msg;
+      EXPECT_EQ(msg.find('\n'), std::string::npos) << "one line, control characters escaped: " << msg;
+    }
+  }
+}
 
 TEST(CaseFormat, MalformedJsonAndMissingFile) {
   TempDir tmp;

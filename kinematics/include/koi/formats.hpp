@@ -95,6 +95,12 @@ inline constexpr const char* kMidlineCsvHeader =
 void write_midlines_csv(const MidlineSet& m, const std::string& path);
 MidlineSet read_midlines_csv(const std::string& path);
 
+// A name taken from an input (a manifest's bout name, a case's name) that becomes one component
+// of an output file's name: returned unchanged when it is safe, so the file stays inside its
+// output folder. Refused (FormatError "<source>: <what> \"<name>\" cannot be used in a file
+// name: <why>"): empty, "." or "..", a '/' or '\\', a control character, more than 200 bytes.
+std::string checked_file_name(const std::string& name, const std::string& source, const std::string& what);
+
 // Writes text to path atomically (temp file in the same folder, then rename).
 void write_file_atomic(const std::string& path, const std::string& content);
 std::string read_file(const std::string& path);  // throws FormatError naming the file
