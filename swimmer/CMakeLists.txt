@@ -3,6 +3,7 @@
 add_library(koi_swimmer
   src/fish_body.cpp
   src/coefficients.cpp
+  src/checks.cpp
   src/run.cpp)
 target_include_directories(koi_swimmer PUBLIC include)
 target_link_libraries(koi_swimmer

@@ -184,7 +184,7 @@ void use_fish_penalization(solver::SolverConfig& cfg, double edge_width_cells, i
 
 SimulateResult simulate(const Case& c, const std::string& case_path, const SimulateOptions& o,
                         const std::string& dir) {
-  check_case(c, case_path);
+  check_run(c, case_path, o);
   const double L = c.length_m, T = c.kinematics.T_s, rho = c.fluid.density_kg_m3;
   Setup s;
   s.cells = o.cells_per_length > 0 ? o.cells_per_length

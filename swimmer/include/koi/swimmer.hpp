@@ -203,6 +203,7 @@ struct SimulateOptions {
   double midline_every_T = 0.05;   // world midline output interval
   double checkpoint_every_T = 0.25;
   bool restart = false;            // ignore an existing checkpoint
+  bool force = false;              // run even when check_run's estimate is beyond its limits
   int threads = 0;
   const std::atomic<bool>* stop = nullptr;
   struct Progress {
@@ -230,7 +231,21 @@ struct SimulateResult {
 SimulateResult simulate(const Case& c, const std::string& case_path, const SimulateOptions& options,
                         const std::string& out_dir);
 
-// The parameter checks simulate() runs first (exposed for tests and `koi simulate --check`).
+// The parameter checks of the case alone (part of check_run).
 void check_case(const Case& c, const std::string& case_path);
+
+// What a run will cost, estimated before it starts from its grid and the solver's time step
+// bounds (CFL at the fastest deformation velocity of a cycle, explicit diffusion).
+struct RunEstimate {
+  int cells_per_length = 0;
+  long nx = 0, ny = 0;
+  double steps = 0, memory_bytes = 0, cpu_s = 0;  // cpu_s: of one core
+  std::string describe() const;  // "768 x 384 cells, about 1.2e+03 time steps, 0.12 GB, 30 s of one core"
+};
+// Every check simulate() makes before it starts (and `koi simulate --check` makes): the case,
+// the settings' ranges, and the estimate, refused when beyond sane limits (ten million steps, a
+// month of one core, 80 % of the machine's memory) unless options.force. Throws
+// std::runtime_error naming case_path.
+RunEstimate check_run(const Case& c, const std::string& case_path, const SimulateOptions& options);
 
 }  // namespace koi::swimmer
