@@ -48,7 +48,7 @@ class VideoSource final : public FrameSource {
       if (count_ > 0 && read_ < count_ - 1) {
         ++read_;
         f.gray.release();
-        f.error = "not decodable (video truncated or corrupt)";
+        f.error = kMissingFrameError;
         return true;
       }
       return false;

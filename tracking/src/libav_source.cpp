@@ -123,7 +123,7 @@ class LibavSource final : public FrameSource {
     if (announced_ > 0 && read_ < announced_ - 1) {
       ++read_;
       f.gray.release();
-      f.error = "not decodable (video truncated or corrupt)";
+      f.error = kMissingFrameError;
       return true;
     }
     return false;

@@ -270,6 +270,10 @@ MidlineSet track(const std::string& input, const TrackOptions& opt, const Progre
               {"median_length_px", median_length},
               {"scale_source", opt.pixels_per_metre > 0 ? "pixels_per_metre" : "body_length"},
               {"interrupted", interrupted}};
+  // The frames the container announced that the file ends before: all at the end of the clip.
+  int missing = 0;
+  for (auto it = out.frames.rbegin(); it != out.frames.rend() && it->flag == kMissingFrameError; ++it) ++missing;
+  if (missing > 0) out.meta["truncated"] = {{"frames_announced", total}, {"frames_missing_at_end", missing}};
   if (opt.body_length_m > 0) out.meta["body_length_m"] = opt.body_length_m;
   if (!opt.camera_offsets_path.empty()) out.meta["camera_offsets"] = opt.camera_offsets_path;
   if (!opt.roi_mask_path.empty()) out.meta["roi_mask"] = opt.roi_mask_path;

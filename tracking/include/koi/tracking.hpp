@@ -47,6 +47,10 @@ struct TrackOptions {
   bool threaded = true;             // decode on a second thread
 };
 
+// The error of a frame the container announced but the file does not hold (a truncated video):
+// the sources report such frames flagged, and track() counts them into meta "truncated".
+inline constexpr const char* kMissingFrameError = "not decodable (video truncated or corrupt)";
+
 // One frame as read: an 8-bit grey image, or empty with a reason when it could not be read.
 struct Frame {
   cv::Mat gray;
