@@ -30,9 +30,12 @@ void register_demo(CLI::App& app) {
   cmd->add_option("--cells-per-length", a->cells_per_length, "Demo simulation resolution, cells per body length")->capture_default_str()->check(CLI::Range(16, 1024));
   cmd->add_flag("--force", a->force, "Redo every stage");
   cmd->callback([a] {
+    check_distinct_paths({{"--case", a->case_path}}, outputs_in({"-o", a->out_dir}, {"sample", "run"}));
+    check_output_folder({"-o", a->out_dir});
     const fs::path dir(a->out_dir), sample = dir / "sample";
     fs::create_directories(sample);
     Case c = read_case(a->case_path);
+    const std::string video_stem = checked_file_name(c.name, a->case_path, "name");  // stays inside sample/
     c.kinematics.burst_envelope.cycles = 1;
     // The film starts half a period before the burst, as a recording would: the tracked state at
     // the burst onset is then an interior value of the smoothed kinematics, not an end value.
@@ -56,11 +59,11 @@ void register_demo(CLI::App& app) {
       };
       swimmer::SimulateResult r = swimmer::simulate(c, a->case_path, so, sim_dir.string());
       line.finish();
-      if (!r.finished) throw Error("interrupted; rerun koi demo to resume");
+      if (!r.finished) throw Interrupted("interrupted; rerun koi demo to resume");
     }
 
     // 2. Film it: the simulated c.m. path and heading drive the renderer, centred in the image.
-    const fs::path video = sample / (c.name + "_demo.avi");
+    const fs::path video = sample / (video_stem + "_demo.avi");
     const fs::path truth_path = sample / "truth_trajectory.csv";
     if (a->force || !fs::exists(video) || !fs::exists(truth_path)) {
       auto samples = Trajectory::read_samples_csv((sim_dir / "trajectory.csv").string());

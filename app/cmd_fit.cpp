@@ -79,6 +79,7 @@ void register_fit(CLI::App& app) {
     const bool batch = !a->manifest.empty() || (!a->input.empty() && fs::is_directory(a->input));
     if (!batch) {
       if (a->input.empty()) throw Error("give a midline file, a folder, or --manifest");
+      check_distinct_paths({{"the midlines", a->input}, {"--width-profile", a->width_profile}}, {{"-o", a->output}});
       fit::Recording rec = fit::read_recording(a->input, a->read);
       if (a->points > 0 && rec.num_points() != a->points)
         throw Error(a->input + ": has " + std::to_string(rec.num_points()) + " points per midline, expected " +
@@ -98,6 +99,17 @@ void register_fit(CLI::App& app) {
     }
     std::vector<fit::BoutJob> jobs = a->manifest.empty() ? fit::scan_folder(a->input) : fit::read_manifest(a->manifest);
     if (jobs.empty()) throw Error((a->manifest.empty() ? a->input : a->manifest) + ": no bouts to fit");
+    {
+      const PathArg dir{"-o", a->output};
+      std::vector<PathArg> inputs{{"--manifest", a->manifest}, {"--width-profile", a->width_profile}}, outputs{dir};
+      for (const auto& j : jobs) {
+        inputs.push_back({"the midlines of bout " + j.bout, j.input});
+        for (const char* ext : {".fit.json", ".failed.json"}) outputs.push_back({"-o", (fs::path(a->output) / (j.bout + ext)).string()});
+      }
+      outputs.push_back({"-o", (fs::path(a->output) / "summary.csv").string()});
+      check_distinct_paths(inputs, outputs);
+      check_output_folder(dir);
+    }
     fit::BatchOptions o;
     o.out_dir = a->output;
     o.threads = a->threads;
@@ -113,7 +125,7 @@ void register_fit(CLI::App& app) {
     progress.finish();
     std::printf("%d bouts: %d fitted, %d failed, %d already done, %d not started -> %s/summary.csv\n", rep.total,
                 rep.fitted, rep.failed, rep.skipped, rep.not_started, a->output.c_str());
-    if (rep.not_started > 0) throw Error("interrupted: re-run the same command to fit the remaining bouts");
+    if (rep.not_started > 0) throw Interrupted("interrupted: re-run the same command to fit the remaining bouts");
   });
 }
 

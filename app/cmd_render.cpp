@@ -44,6 +44,13 @@ void register_render(CLI::App& app) {
   cmd->add_flag("!--no-fin", args->o.caudal_fin, "Do not draw the caudal fin");
   cmd->add_option("--seed", args->o.seed, "Random seed for noise and specks")->capture_default_str();
   cmd->callback([args] {
+    std::filesystem::path out(args->output);
+    const std::string truth = args->truth.empty()
+                                  ? (out.parent_path() / (out.stem().string() + "_truth.json")).string()
+                                  : args->truth;
+    check_distinct_paths({{"the case", args->case_path}, {"--trajectory", args->trajectory}},
+                         {{"-o", args->output}, {args->truth.empty() ? "the default --truth" : "--truth", truth},
+                          {"--truth-csv", args->truth_csv}});
     Case c = read_case(args->case_path);
     RenderOptions& o = args->o;
     double duration_s = default_frame_count(c, o) / o.fps;
@@ -55,10 +62,6 @@ void register_render(CLI::App& app) {
     ProgressLine progress("render " + args->output);
     RenderResult r = render_video(c, path, o, args->output, [&](double f) { progress.update(f); });
     progress.finish();
-    std::filesystem::path out(args->output);
-    std::string truth = args->truth.empty()
-                            ? (out.parent_path() / (out.stem().string() + "_truth.json")).string()
-                            : args->truth;
     write_midlines(r.truth, truth);
     if (!args->truth_csv.empty()) write_midlines_csv(r.truth, args->truth_csv);
     std::printf("wrote %s (%d frames, %dx%d, %.4g fps) and truth %s%s%s\n", args->output.c_str(), r.frames,

@@ -1,5 +1,6 @@
 // koi report: the validation report of a run folder (HTML with inline figures + PNG/SVG files).
 #include <cstdio>
+#include <filesystem>
 #include <memory>
 
 #include <CLI/CLI.hpp>
@@ -22,6 +23,17 @@ void register_report(CLI::App& app) {
                   "HTML file to write (default: DIR/report.html); the figures always go to DIR/report/ as PNG and SVG "
                   "(PNG at 2 px per SVG px)");
   cmd->callback([args] {
+    if (!args->output.empty()) {
+      namespace fs = std::filesystem;
+      check_distinct_paths({{"the run folder", args->dir}}, {{"-o", args->output}});
+      // Every file already in the run folder is an input of the report, except the report itself.
+      std::error_code ec;
+      const std::string out = fs::weakly_canonical(fs::absolute(args->output), ec).string();
+      const std::string in = (fs::weakly_canonical(fs::absolute(args->dir), ec) / "").string();
+      if (fs::is_regular_file(args->output, ec) && out.starts_with(in) && out != in + "report.html")
+        throw Error(args->output + ": -o is a file of the run folder " + args->dir +
+                    "; koi never writes over its inputs, choose another output");
+    }
     ProgressLine progress("report " + args->dir);
     koi::report::ReportOptions o;
     o.html_path = args->output;

@@ -34,6 +34,11 @@ void register_run(CLI::App& app) {
     if (a->background == "median") a->run.track.background = tracking::Background::median;
     if (a->flow.size() == 2) a->run.flow_velocity_m_s = Vec2(a->flow[0], -a->flow[1]);  // image y is down
     a->run.command_line = invocation;
+    const PathArg dir{"-o", a->run.out_dir};
+    check_distinct_paths({{"the video", a->run.video}, {"--roi", a->run.track.roi_mask_path}},
+                         outputs_in(dir, {"run.json", "report.html", "tracking", "tracking/midlines.json",
+                                          "tracking/midlines.csv", "bouts", "report"}));
+    check_output_folder(dir);
     std::string html = run_pipeline(a->run);
     std::printf("report: %s\n", html.c_str());
   });

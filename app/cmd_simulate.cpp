@@ -63,8 +63,16 @@ void register_simulate(CLI::App& app) {
       ->capture_default_str()->check(CLI::Range(1e-3, 1000.0));
   cmd->add_flag("--restart", args->o.restart, "Start from t = 0 even if the output folder holds a checkpoint (default: resume)");
   cmd->add_option("--threads", args->o.threads, "OpenMP threads (0: all cores)")->capture_default_str()->check(CLI::Range(0, 1024));
-  cmd->add_flag("--check", args->check_only, "Only check the case's parameters and exit");
+  cmd->add_flag("--check", args->check_only,
+                "Only make the checks the run makes before it starts (case, settings, cost estimate) and exit");
+  cmd->add_flag("--force", args->o.force,
+                "Run even when the estimated time steps, wall time or memory are beyond sane limits (refused otherwise)");
   cmd->callback([args] {
+    const PathArg dir{"-o", args->output};
+    check_distinct_paths({{"the case", args->case_path}},
+                         outputs_in(dir, {"timeseries.csv", "result.json", "midlines.json", "trajectory.csv",
+                                          "checkpoint.bin", "checkpoint.json"}));
+    check_output_folder(dir);
     args->o.far_field = swimmer::far_field_from_name(args->far_field);  // empty: the case's
     Case c = read_case(args->case_path);
     if (args->reynolds > 0) c.simulation.reynolds = args->reynolds;
@@ -72,11 +80,10 @@ void register_simulate(CLI::App& app) {
     for (double p : args->o.snapshot_phases_T)
       if (!(p >= 0)) throw Error("--snapshot-phases: phases must be non-negative (units of T)");
     if (args->check_only) {
-      swimmer::check_case(c, args->case_path);
-      std::printf("%s: parameters OK (Re = %.4g)\n", args->case_path.c_str(), c.reynolds());
+      const swimmer::RunEstimate e = swimmer::check_run(c, args->case_path, args->o);
+      std::printf("%s: parameters OK (Re = %.4g; %s)\n", args->case_path.c_str(), c.reynolds(), e.describe().c_str());
       return;
     }
-    install_interrupt_handler();
     args->o.stop = &interrupted;
     ProgressLine progress("simulate " + c.name);
     args->o.progress = [&](const swimmer::SimulateOptions::Progress& p) {
@@ -86,10 +93,8 @@ void register_simulate(CLI::App& app) {
     };
     swimmer::SimulateResult r = swimmer::simulate(c, args->case_path, args->o, args->output);
     progress.finish();
-    if (!r.finished) {
-      std::printf("interrupted; checkpoint in %s (run the same command again to resume)\n", args->output.c_str());
-      return;
-    }
+    if (!r.finished)
+      throw Interrupted("interrupted; checkpoint in " + args->output + " (run the same command again to resume)");
     const auto& a = r.last_cycle;
     std::printf("%s: Re %.4g, %d cells/L, %d cycles%s%s; last cycle: U_a %.4f L/T, turning %.2f deg, C_P %.4g, Fr %.3f; "
                 "wrote %s/result.json\n",

@@ -18,6 +18,8 @@ struct TrackArgs {
 };
 
 void run_track(const TrackArgs& a) {
+  check_distinct_paths({{"the video", a.input}, {"--roi", a.opt.roi_mask_path}, {"--camera-offsets", a.opt.camera_offsets_path}},
+                       {{"-o", a.output}, {"--csv", a.csv}, {"--overlay", a.overlay}});
   tracking::TrackOptions opt = a.opt;
   if (a.polarity == "dark") opt.polarity = tracking::Polarity::dark_on_light;
   else if (a.polarity == "light") opt.polarity = tracking::Polarity::light_on_dark;
@@ -42,6 +44,7 @@ void run_track(const TrackArgs& a) {
   // Write what was computed before judging it, so nothing is lost.
   write_midlines(result, a.output);
   if (!a.csv.empty()) write_midlines_csv(result, a.csv);
+  warn_if_truncated(result, a.input, a.output);
   int good = 0;
   for (const auto& f : result.frames) good += f.ok() ? 1 : 0;
   std::fprintf(stderr, "koi track: %d of %zu frames tracked (fps %.6g from %s, %.6g px/m) -> %s\n", good,
@@ -55,7 +58,7 @@ void run_track(const TrackArgs& a) {
         [] { return interrupted.load(); });
     line.finish(a.overlay);
   }
-  if (interrupted) throw Error("interrupted; the frames tracked so far are in " + a.output);
+  if (interrupted) throw Interrupted("interrupted; the frames tracked so far are in " + a.output);
   if (good == 0) throw Error(a.input + ": no fish was tracked in any frame (see the flags in " + a.output + ")");
 }
 

@@ -34,13 +34,14 @@ void register_validate(CLI::App& app) {
   cmd->add_option("-o,--output", opts->output_dir,
                   "folder for forces.csv (N/m, s), fields.vtk and vorticity.png of the final state");
   cmd->callback([opts] {
+    if (!opts->output_dir.empty()) check_output_folder({"-o", opts->output_dir});
     solver::ValidationOptions vo;
     vo.resolution = opts->resolution;
     vo.duration_scale = opts->duration;
     vo.output_dir = opts->output_dir;
     auto progress = std::make_shared<ProgressLine>("validate " + opts->name);
     vo.progress = [progress](double f, const std::string& detail) {
-      if (interrupted) throw Error("interrupted");
+      if (interrupted) throw Interrupted("interrupted");
       progress->update(f, detail);
     };
     solver::ValidationResult r;

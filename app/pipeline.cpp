@@ -198,7 +198,8 @@ std::string run_pipeline(const RunOptions& o) {
     line.finish(std::to_string(m.frames.size()) + " frames");
     write_midlines(m, midlines.string());
     write_midlines_csv(m, (dir / "tracking" / "midlines.csv").string());
-    if (interrupted) throw Error("interrupted while tracking; rerun to continue");
+    warn_if_truncated(m, o.video, midlines.string());
+    if (interrupted) throw Interrupted("interrupted while tracking; rerun to continue");
     int good = 0;
     for (const auto& f : m.frames) good += f.ok();
     if (good == 0) throw Error(o.video + ": no fish was tracked in any frame (flags in " + midlines.string() + ")");
@@ -321,7 +322,7 @@ std::string run_pipeline(const RunOptions& o) {
       try {
         swimmer::SimulateResult sr = swimmer::simulate(c, fit_path.string(), so, sim_dir.string());
         line.finish();
-        if (!sr.finished) throw Error("interrupted while simulating " + std::string(name) + "; rerun to resume");
+        if (!sr.finished) throw Interrupted("interrupted while simulating " + std::string(name) + "; rerun to resume");
         sim_stage.done();
       } catch (const Error&) {
         throw;
@@ -333,7 +334,7 @@ std::string run_pipeline(const RunOptions& o) {
     }
     ++simulated;
   }
-  if (interrupted) throw Error("interrupted; finished stages are kept in " + o.out_dir + ", rerun to continue");
+  if (interrupted) throw Interrupted("interrupted; finished stages are kept in " + o.out_dir + ", rerun to continue");
 
   // 4. Provenance, then the report.
   json run = {{"koi_version", KOI_VERSION},

@@ -2,6 +2,7 @@
 // written atomically when it finishes (<bout>.fit.json, or <bout>.failed.json with the reason),
 // so a killed batch loses nothing and a re-run skips what exists.
 #include <algorithm>
+#include <exception>
 #include <filesystem>
 #include <mutex>
 #include <set>
@@ -98,6 +99,7 @@ std::vector<BoutJob> read_manifest(const std::string& path) {
     }
     if (fs::path(b.input).is_relative()) b.input = (base / b.input).string();
     if (b.bout.empty()) b.bout = fs::path(b.input).stem().string();
+    b.bout = checked_file_name(b.bout, path, "entry " + std::to_string(i) + ": bout name");
     if (!names.insert(b.bout).second) throw FitError(path + ": duplicate bout name \"" + b.bout + "\"");
     jobs.push_back(b);
   }
@@ -169,9 +171,21 @@ BatchReport run_batch(const std::vector<BoutJob>& jobs, const BatchOptions& o) {
   };
   int threads = o.threads > 0 ? o.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   threads = std::max(1, std::min<int>(threads, static_cast<int>(jobs.size())));
+  // An exception that escapes a worker (an output folder that cannot be written) would end the
+  // program with std::terminate; the first one is rethrown here instead.
+  std::exception_ptr escaped;
+  auto guarded = [&] {
+    try {
+      worker();
+    } catch (...) {
+      std::lock_guard<std::mutex> lock(progress_mutex);
+      if (!escaped) escaped = std::current_exception();
+    }
+  };
   std::vector<std::thread> pool;
-  for (int t = 0; t < threads; ++t) pool.emplace_back(worker);
+  for (int t = 0; t < threads; ++t) pool.emplace_back(guarded);
   for (auto& t : pool) t.join();
+  if (escaped) std::rethrow_exception(escaped);
   rep.fitted = fitted;
   rep.failed = failed;
   rep.skipped = skipped;

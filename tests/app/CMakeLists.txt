@@ -21,3 +21,9 @@ add_dependencies(koi_closed_loop_tests koi)
 # than the work (docs/swimmer.md); the loop took 44 s of CPU on idle cores, 4 min 48 s at load 8.
 gtest_discover_tests(koi_closed_loop_tests TEST_PREFIX "app." DISCOVERY_TIMEOUT 60
                      PROPERTIES TIMEOUT 600 ENVIRONMENT "OMP_WAIT_POLICY=passive")
+
+# Issue 18's hostile-user probes of every command (outputs over inputs, names that leave their
+# folder, NaN and absurd values, --check, up-front estimates, exceptions, truncated video, Ctrl-C).
+add_test(NAME app.cli_safety
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_safety.sh $<TARGET_FILE:koi> ${CMAKE_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/cli_safety)
+set_tests_properties(app.cli_safety PROPERTIES TIMEOUT 180 ENVIRONMENT "OMP_WAIT_POLICY=passive")
