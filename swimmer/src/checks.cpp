@@ -55,7 +55,6 @@ std::string RunEstimate::describe() const {
 }
 
 RunEstimate check_run(const Case& c, const std::string& path, const SimulateOptions& o) {
-  check_case(c, path);
   auto bad = [&](const std::string& what) { throw std::runtime_error(path + ": " + what); };
   const auto& sim = c.simulation;
   RunEstimate e;
@@ -83,6 +82,7 @@ RunEstimate check_run(const Case& c, const std::string& path, const SimulateOpti
                   "cells cannot be told apart in double precision", o.initial_cm_L.x(), o.initial_cm_L.y(), kMaxPosition_L);
     bad(m);
   }
+  check_case(c, path);  // after the cheap checks: it deforms the body over a cycle
 
   e.nx = 2 * std::lround(0.5 * domain_L * e.cells_per_length);
   e.ny = 2 * std::lround(0.5 * domain_h_L * e.cells_per_length);
