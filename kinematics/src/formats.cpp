@@ -18,6 +18,9 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr int kMaxFrame = 1 << 30;  // frame numbers are ints
+// Text that did not come from JSON (a CSV's flag column, a case named after its file) may hold
+// bytes that are not UTF-8, which nlohmann-json refuses to write; they become U+FFFD instead.
+constexpr auto kReplaceInvalidUtf8 = json::error_handler_t::replace;
 
 // Reads fields with errors of the form "<file>: <path.to.field> <problem>".
 class Reader {
@@ -292,7 +295,7 @@ static json parse_json_file(const std::string& path) {
 Case read_case(const std::string& path) { return case_from_json(parse_json_file(path), path); }
 
 void write_case(const Case& c, const std::string& path) {
-  write_file_atomic(path, case_to_json(c).dump(2) + "\n");
+  write_file_atomic(path, case_to_json(c).dump(2, ' ', false, kReplaceInvalidUtf8) + "\n");
 }
 
 std::string checked_file_name(const std::string& name, const std::string& source, const std::string& what) {
@@ -414,7 +417,7 @@ MidlineSet midlines_from_json(const json& j, const std::string& source) {
 
 void write_midlines(const MidlineSet& m, const std::string& path) {
   if (fs::path(path).extension() == ".csv") return write_midlines_csv(m, path);
-  write_file_atomic(path, midlines_to_json(m).dump() + "\n");
+  write_file_atomic(path, midlines_to_json(m).dump(-1, ' ', false, kReplaceInvalidUtf8) + "\n");
 }
 
 MidlineSet read_midlines(const std::string& path) {
@@ -490,6 +493,9 @@ MidlineSet read_midlines_csv(const std::string& path) {
       f.frame = frame;
       f.time_s = num(cells[1]);
       f.quality = num(cells[8]);
+      // Empty cells read as NaN, which the JSON twin cannot hold (it writes null, which it refuses).
+      if (!std::isfinite(f.time_s) || !std::isfinite(f.quality))
+        throw FormatError(path + ": line " + std::to_string(row) + ": time_s and quality must be finite numbers");
       f.flag = cells[9];
       m.frames.push_back(std::move(f));
     }

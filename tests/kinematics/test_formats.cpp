@@ -229,3 +229,22 @@ TEST(MidlineFormat, JsonAndCsvRoundTripKeepFlaggedFrames) {
   EXPECT_NEAR(c.frames[0].length_m, m.frames[0].length_m, 1e-9);
   EXPECT_NEAR(c.fps, 100.0, 1e-9);
 }
+
+// Found by the midline fuzz target (tests/kinematics/fuzz): what the CSV reader accepts, the JSON
+// writer must write and the JSON reader read back.
+TEST(MidlineFormat, CsvToJsonRoundTripOfOddRows) {
+  TempDir tmp;
+  const std::string header = std::string(kMidlineCsvHeader) + "\n";
+  const std::string no_time = tmp.file("no_time.csv");
+  std::ofstream(no_time) << header << "0,,0,1,2,0.001,-0.002,1,1,\n";
+  try {
+    read_midlines(no_time);
+    ADD_FAILURE() << "accepted a row without time_s (written as null, refused on reading the JSON)";
+  } catch (const FormatError& e) {
+    EXPECT_EQ(std::string(e.what()), no_time + ": line 2: time_s and quality must be finite numbers");
+  }
+  const std::string odd_flag = tmp.file("odd_flag.csv");
+  std::ofstream(odd_flag) << header << "0,0,0,1,2,0.001,-0.002,1,0.5,bad \xAF byte\n";
+  write_midlines(read_midlines(odd_flag), tmp.file("odd_flag.json"));
+  EXPECT_EQ(read_midlines(tmp.file("odd_flag.json")).frames.at(0).flag, "bad \xEF\xBF\xBD byte");  // U+FFFD
+}
