@@ -4,6 +4,7 @@
 // tests/kinematics/fuzz.
 #include <cstddef>
 #include <cstdint>
+#include <cstdio>
 #include <exception>
 #include <fstream>
 #include <string>
@@ -14,6 +15,9 @@
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   // Through a file, as koi reads cases: read_file and the JSON parse are part of what is fuzzed.
   static const std::string path = "/tmp/koi_fuzz_case_" + std::to_string(::getpid()) + ".json";
+  static const struct Cleanup {
+    ~Cleanup() { std::remove(path.c_str()), std::remove((path + ".out.json").c_str()); }
+  } cleanup;
   std::ofstream(path, std::ios::binary | std::ios::trunc).write(reinterpret_cast<const char*>(data),
                                                                 static_cast<std::streamsize>(size));
   koi::Case c;

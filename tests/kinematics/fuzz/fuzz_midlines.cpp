@@ -4,6 +4,7 @@
 // Runs: tests/kinematics/fuzz.
 #include <cstddef>
 #include <cstdint>
+#include <cstdio>
 #include <fstream>
 #include <string>
 #include <unistd.h>
@@ -13,6 +14,11 @@
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const bool json = size > 0 && data[0] == '{';
   static const std::string stem = "/tmp/koi_fuzz_midlines_" + std::to_string(::getpid());
+  static const struct Cleanup {
+    ~Cleanup() {
+      for (const char* ext : {".json", ".csv", ".out.json"}) std::remove((stem + ext).c_str());
+    }
+  } cleanup;
   const std::string path = stem + (json ? ".json" : ".csv");
   std::ofstream(path, std::ios::binary | std::ios::trunc).write(reinterpret_cast<const char*>(data),
                                                                 static_cast<std::streamsize>(size));
