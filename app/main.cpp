@@ -7,6 +7,7 @@
 
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
 
 #include "cli_common.hpp"
 #include "koi_commands.hpp"
@@ -78,6 +79,8 @@ int main(int argc, char** argv) {
     if (const auto tag = what.find("] "); what.starts_with("[json.exception") && tag != std::string::npos)
       what.erase(0, tag + 2);
     return fail(about() + ": unexpected JSON content (" + what + ")");
+  } catch (const cv::Exception& e) {  // its what() names OpenCV's source file, not the user's
+    return fail(about() + ": " + e.err + " (OpenCV, " + e.func + ")");
   } catch (const std::filesystem::filesystem_error& e) {
     return fail(e.path1().string() + ": " + e.code().message());
   } catch (const std::exception& e) {

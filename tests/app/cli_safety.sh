@@ -80,6 +80,19 @@ expect 1 "names/type.json: unexpected JSON content" -- "$koi" fit --manifest nam
 printf '[{"bout": "ok", "input": "a.csv"}]' > names/ok.json
 expect 1 "/proc/self/ok" -- "$koi" fit --manifest names/ok.json -o /proc/self
 
+# Out of memory (an address-space limit; skipped where the sanitizers' shadow memory cannot start).
+for probe in "simulate case.json -o oom_sim --cells-per-length 1024 --threads 1" \
+             "render case.json -o oom.avi --width 16384 --height 16384 --frames 1"; do
+  # shellcheck disable=SC2086
+  out=$( (ulimit -v 700000; "$koi" $probe) 2>&1); rc=$?
+  case "$out" in *AddressSanitizer*|*Sanitizer*) echo "skipped under a sanitizer: koi $probe"; continue ;; esac
+  echo "koi $probe (ulimit -v 700000) -> rc $rc: $out"
+  [ "$rc" -eq 1 ] || fail "out of memory: exit status $rc"
+  [ "$(printf '%s\n' "$out" | wc -l)" -eq 1 ] || fail "out of memory: more than one line"
+  case "$out" in *"error: case.json: "*) ;; *) fail "out of memory: the message does not name case.json" ;; esac
+  case "$out" in *"std::bad_alloc"*|*"alloc.cpp"*) fail "out of memory: raw library message" ;; esac
+done
+
 # 6. NaN and Inf are refused where the flags are parsed and where the case is read.
 expect 105 "--fps: must be a finite number (got nan)" -- "$koi" track v.avi -o n.json --fps nan
 expect 105 "--pixels-per-metre: must be a finite number (got nan)" -- "$koi" track v.avi -o n.json --pixels-per-metre nan
