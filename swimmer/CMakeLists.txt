@@ -4,6 +4,7 @@ find_package(OpenSSL REQUIRED COMPONENTS Crypto)  # SHA-256 of the checkpoint fi
 add_library(koi_swimmer
   src/fish_body.cpp
   src/coefficients.cpp
+  src/checks.cpp
   src/run.cpp
   src/run_checkpoint.cpp
   src/run_outputs.cpp)

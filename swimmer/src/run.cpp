@@ -561,7 +561,7 @@ void use_fish_penalization(solver::SolverConfig& cfg, double edge_width_cells, i
 // The algorithm, top to bottom (each phase above).
 SimulateResult simulate(const Case& c, const std::string& case_path, const SimulateOptions& o,
                         const std::string& dir) {
-  check_case(c, case_path);
+  check_run(c, case_path, o);
   Setup s = resolve_settings(c, case_path, o);
   s.fingerprint = run_fingerprint(c, o, s);
   fs::create_directories(fs::path(dir) / "snapshots");
