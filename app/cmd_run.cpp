@@ -9,7 +9,7 @@ namespace koi::cli {
 void register_run(CLI::App& app) {
   struct Args {
     RunOptions run;
-    std::string polarity = "auto", background = "flat";
+    std::string polarity = "auto", background = "auto";
     std::vector<double> flow;
   };
   auto a = std::make_shared<Args>();
@@ -21,7 +21,7 @@ void register_run(CLI::App& app) {
   cmd->add_option("--body-length", a->run.track.body_length_m, "Body length in metres (scale from the median tracked length)")->check(CLI::PositiveNumber);
   cmd->add_option("--roi", a->run.track.roi_mask_path, "Region-of-interest mask image (non-zero where the fish may be)")->check(CLI::ExistingFile);
   cmd->add_option("--polarity", a->polarity, "dark (fish darker than background), light, or auto")->check(CLI::IsMember({"auto", "dark", "light"}))->capture_default_str();
-  cmd->add_option("--background", a->background, "flat (backlit/uniform, moving camera ok) or median (static camera)")->check(CLI::IsMember({"flat", "median"}))->capture_default_str();
+  cmd->add_option("--background", a->background, "auto (flat or static, whichever tracks more sampled frames), flat (backlit/uniform, moving camera ok), median or static (static camera)")->check(CLI::IsMember({"auto", "flat", "median", "static"}))->capture_default_str();
   cmd->add_option("--points", a->run.track.points, "Midline points, snout to tail tip (count)")->check(CLI::Range(5, 64))->capture_default_str();
   cmd->add_option("--flow-velocity", a->flow, "Flume: water velocity VX VY in m/s, image axes (x right, y down); tracked velocities become relative to the water")->expected(2);
   cmd->add_option("--cells-per-length", a->run.cells_per_length, "Simulation grid cells per body length (default: the simulator's production value)")->check(CLI::Range(16, 4096));
@@ -31,7 +31,7 @@ void register_run(CLI::App& app) {
   cmd->callback([a] {
     if (a->polarity == "dark") a->run.track.polarity = tracking::Polarity::dark_on_light;
     if (a->polarity == "light") a->run.track.polarity = tracking::Polarity::light_on_dark;
-    if (a->background == "median") a->run.track.background = tracking::Background::median;
+    a->run.track.background = tracking::parse_background(a->background);
     if (a->flow.size() == 2) a->run.flow_velocity_m_s = Vec2(a->flow[0], -a->flow[1]);  // image y is down
     a->run.command_line = invocation;
     std::string html = run_pipeline(a->run);

@@ -1,6 +1,7 @@
 // koi track VIDEO -o midlines.json [--csv out.csv] [--overlay out.mp4]: fish midlines from video.
 #include <memory>
 #include <string>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 
@@ -13,7 +14,8 @@ namespace koi::cli {
 namespace {
 
 struct TrackArgs {
-  std::string input, output, csv, overlay, polarity = "auto", background = "flat";
+  std::string input, output, csv, overlay, polarity = "auto", background = "auto";
+  std::vector<double> arena;
   tracking::TrackOptions opt;
 };
 
@@ -22,7 +24,11 @@ void run_track(const TrackArgs& a) {
   if (a.polarity == "dark") opt.polarity = tracking::Polarity::dark_on_light;
   else if (a.polarity == "light") opt.polarity = tracking::Polarity::light_on_dark;
   else opt.polarity = tracking::Polarity::automatic;
-  opt.background = a.background == "median" ? tracking::Background::median : tracking::Background::flat;
+  opt.background = tracking::parse_background(a.background);
+  if (!a.arena.empty()) {
+    if (a.arena.size() != 3 || !(a.arena[2] > 0)) throw Error("--arena: expected x,y,r in pixels with r > 0");
+    opt.arena_x_px = a.arena[0], opt.arena_y_px = a.arena[1], opt.arena_radius_px = a.arena[2];
+  }
 
   MidlineSet result;
   {
@@ -47,6 +53,8 @@ void run_track(const TrackArgs& a) {
   std::fprintf(stderr, "koi track: %d of %zu frames tracked (fps %.6g from %s, %.6g px/m) -> %s\n", good,
                result.frames.size(), result.fps, result.fps_source.c_str(), result.pixels_per_metre,
                a.output.c_str());
+  std::fprintf(stderr, "koi track: background %s\n",
+               result.meta.value("background_choice", result.meta.value("background", std::string("?"))).c_str());
   if (!a.overlay.empty() && !interrupted) {
     ProgressLine line("overlay");
     tracking::write_overlay(
@@ -82,8 +90,10 @@ void register_track(CLI::App& app) {
   cmd->add_option("--polarity", args->polarity, "dark (fish darker than background), light, or auto")
       ->check(CLI::IsMember({"auto", "dark", "light"}));
   cmd->add_option("--background", args->background,
-                  "flat (uniform/backlit, also with a moving camera) or median (static camera: median of sampled frames)")
-      ->check(CLI::IsMember({"flat", "median"}));
+                  "auto (default: flat or static, whichever tracks more sampled frames; says which), flat "
+                  "(uniform/backlit, also with a moving camera), median (static camera: median of sampled frames) or "
+                  "static (static camera; robust to a resting fish, changing light and moving stimuli)")
+      ->check(CLI::IsMember({"auto", "flat", "median", "static"}));
   cmd->add_option("--threshold", args->opt.threshold_contrast,
                   "Segmentation threshold as a fraction of the background brightness, 0..1 (default: automatic)")
       ->check(CLI::Range(0.0, 1.0));
@@ -93,10 +103,14 @@ void register_track(CLI::App& app) {
   cmd->add_option("--roi", args->opt.roi_mask_path,
                   "Region-of-interest mask image, same size as the video (white pixels: search here)")
       ->check(CLI::ExistingFile);
+  cmd->add_option("--arena", args->arena,
+                  "Round arena (dish, well) as x,y,r in pixels: search only inside it; a fish touching its edge is flagged")
+      ->delimiter(',')
+      ->expected(3);
   cmd->add_option("--camera-offsets", args->opt.camera_offsets_path,
                   "CSV frame,x_m,y_m: world position in metres of image point (0,0) (top-left pixel centre), per frame")
       ->check(CLI::ExistingFile);
-  cmd->add_option("--median-samples", args->opt.median_samples, "Frames sampled for --background median (count, default 25)")
+  cmd->add_option("--median-samples", args->opt.median_samples, "Frames sampled for --background auto, median or static (count, default 25)")
       ->check(CLI::Range(3, 1000));
   cmd->callback([args] { run_track(*args); });
 }

@@ -5,6 +5,8 @@ find_package(Threads REQUIRED)
 add_library(koi_tracking
   src/frame_source.cpp
   src/libav_source.cpp
+  src/segmentation.cpp
+  src/clip_model.cpp
   src/frame_tracker.cpp
   src/midline.cpp
   src/orient.cpp

@@ -40,10 +40,10 @@ void draw_fish(cv::Mat& img, double x, double y) {
   cv::fillPoly(img, std::vector<std::vector<cv::Point>>{body}, cv::Scalar(40), cv::LINE_AA);
 }
 
-std::string write_sequence(const fs::path& dir, bool decoy) {
-  for (int i = 0; i < 6; ++i) {
+std::string write_sequence(const fs::path& dir, bool decoy, int frames = 6, double x0 = 60, double step = 4) {
+  for (int i = 0; i < frames; ++i) {
     cv::Mat img(240, 400, CV_8U, cv::Scalar(220));
-    draw_fish(img, 60 + 4 * i, 80);
+    draw_fish(img, x0 + step * i, 80);
     if (decoy) cv::rectangle(img, {40, 170}, {360, 200}, cv::Scalar(30), cv::FILLED);  // a dark bar, bigger
     char name[32];
     std::snprintf(name, sizeof name, "img_%02d.png", i);
@@ -92,12 +92,35 @@ TEST(TrackingOutputs, CsvOverlayAndCameraOffsets) {
   fs::remove_all(dir);
 }
 
+TEST(TrackingOutputs, AutoBackgroundIgnoresAStaticDecoyWithoutAMask) {
+  fs::path dir = temp_dir("auto");
+  // The fish swims more than its length over the clip, so the brightest sample of each pixel
+  // is the background; the bar never moves.
+  std::string input = write_sequence(dir, true, 8, 20, 30);
+  koi::tracking::TrackOptions o;
+  o.fps = 30;
+  o.pixels_per_metre = 1000;
+  o.background = koi::tracking::Background::automatic;
+  koi::MidlineSet m = koi::tracking::track(input, o);
+  ASSERT_EQ(m.frames.size(), 8u);
+  EXPECT_EQ(m.meta.value("background", ""), "static") << m.meta.value("background_choice", "");
+  for (const auto& f : m.frames) {
+    ASSERT_TRUE(f.ok()) << f.flag;
+    EXPECT_NEAR(f.points_px.front().y(), 80, 2.0);  // the fish, not the bar at y = 185
+    EXPECT_NEAR(f.points_px.front().x(), 20 + 30 * f.frame, 2.0);
+    EXPECT_NEAR(f.length_m * 1000, 160, 3.0);
+  }
+  fs::remove_all(dir);
+}
+
 TEST(TrackingOutputs, RegionOfInterestHidesADecoy) {
   fs::path dir = temp_dir("roi");
   std::string input = write_sequence(dir, true);
   koi::tracking::TrackOptions o;
   o.fps = 30;
   o.pixels_per_metre = 1000;
+  // The flat background keeps the static bar (the static one would remove it, see below).
+  o.background = koi::tracking::Background::flat;
   koi::MidlineSet without = koi::tracking::track(input, o);
   cv::Mat roi(240, 400, CV_8U, cv::Scalar(0));
   cv::rectangle(roi, {0, 0}, {399, 150}, cv::Scalar(255), cv::FILLED);

@@ -179,25 +179,44 @@ MidlineSet track(const std::string& input, const TrackOptions& opt, const Progre
     obs.push_back(std::move(o));
     if (progress) progress(static_cast<int>(obs.size()), total);
   };
+  // Background models learnt from frames spread over the clip need those frames before the
+  // first one is tracked: the frames are kept in memory up to kBufferBytes (one decoding
+  // pass), beyond that they are sampled in a second pass over the input.
+  constexpr std::size_t kBufferBytes = std::size_t{1} << 30;
+  const bool sampled = opt.background != Background::flat;
+  std::size_t pending_bytes = 0;
+  auto start = [&](const std::vector<cv::Mat>& samples) {
+    model = learn_clip_model(samples, opt);
+    tracker = std::make_unique<FrameTracker>(model, opt);
+    for (const Frame& p : pending) track_one(p);
+    pending.clear();
+  };
+  auto pending_samples = [&] {
+    std::vector<cv::Mat> samples;
+    int step = std::max<int>(1, static_cast<int>(pending.size()) / std::max(opt.median_samples, 1));
+    for (std::size_t i = 0; i < pending.size(); i += step)
+      if (!pending[i].gray.empty()) samples.push_back(pending[i].gray);
+    return samples;
+  };
   Frame f;
   while (next(f)) {
     if (stop && stop()) {
       interrupted = true;
       break;
     }
-    if (!tracker) {
-      pending.push_back(f);
-      if (f.gray.empty()) continue;
-      std::vector<cv::Mat> samples;
-      if (opt.background == Background::median) samples = sample_frames(input, opt.median_samples);
-      else samples.push_back(f.gray);
-      model = learn_clip_model(samples, opt);
-      tracker = std::make_unique<FrameTracker>(model, opt);
-      for (const Frame& p : pending) track_one(p);
-      pending.clear();
+    if (tracker) {
+      track_one(f);
       continue;
     }
-    track_one(f);
+    pending_bytes += f.gray.total();
+    pending.push_back(std::move(f));
+    f = Frame{};
+    if (!sampled && !pending.back().gray.empty()) start({pending.back().gray});
+    else if (sampled && pending_bytes > kBufferBytes) start(sample_frames(input, opt.median_samples));
+  }
+  if (!tracker && sampled) {
+    std::vector<cv::Mat> samples = pending_samples();
+    if (!samples.empty()) start(samples);
   }
   if (decode_error) std::rethrow_exception(decode_error);
   if (!tracker) {
@@ -263,16 +282,19 @@ MidlineSet track(const std::string& input, const TrackOptions& opt, const Progre
               {"input_kind", src->is_video() ? "video" : "image sequence"},
               {"frames_flagged", flagged},
               {"polarity", model.dark_fish ? "dark fish on light background" : "light fish on dark background"},
-              {"background", opt.background == Background::median ? "median of sampled frames" : "flat (per frame)"},
+              {"background", background_name(model.background)},
               {"threshold_contrast", model.threshold_contrast},
               {"edge_fraction", opt.edge_fraction},
               {"coarse_factor", model.coarse_factor},
               {"median_length_px", median_length},
               {"scale_source", opt.pixels_per_metre > 0 ? "pixels_per_metre" : "body_length"},
               {"interrupted", interrupted}};
+  if (!model.background_choice.empty()) out.meta["background_choice"] = model.background_choice;
   if (opt.body_length_m > 0) out.meta["body_length_m"] = opt.body_length_m;
   if (!opt.camera_offsets_path.empty()) out.meta["camera_offsets"] = opt.camera_offsets_path;
   if (!opt.roi_mask_path.empty()) out.meta["roi_mask"] = opt.roi_mask_path;
+  if (opt.arena_radius_px > 0)
+    out.meta["arena_px"] = {{"x", opt.arena_x_px}, {"y", opt.arena_y_px}, {"radius", opt.arena_radius_px}};
   return out;
 }
 

@@ -27,23 +27,35 @@ struct TrackingError : std::runtime_error {
 
 enum class Polarity { automatic, dark_on_light, light_on_dark };
 // flat: uniform or backlit background, estimated in every frame (works with a moving camera);
-// median: static camera, background = per-pixel median of sampled frames.
-enum class Background { flat, median };
+// median: static camera, background = per-pixel median of sampled frames;
+// static_camera: static camera with a fish that may rest, light that may change and stimuli
+//   that may move: a high percentile of sampled frames (a resting dark fish leaves a pixel
+//   dark in fewer samples than the fraction kept), scaled by each frame's overall brightness,
+//   and per pixel the weaker of its contrast and the flat background's (docs/tracking.md);
+// automatic: flat or static_camera, whichever tracks more of the sampled frames.
+// The numbering is part of `koi run`'s stage fingerprint: append, never renumber.
+enum class Background { flat = 0, median = 1, automatic = 2, static_camera = 3 };
+// "flat", "median", "static", "auto"; parse throws TrackingError on anything else.
+Background parse_background(const std::string& name);
+std::string background_name(Background b);
 
 struct TrackOptions {
   int points = 21;
   Polarity polarity = Polarity::automatic;
-  Background background = Background::flat;
+  Background background = Background::automatic;
   // Segmentation threshold as a contrast fraction of the local background (0: automatic, Otsu).
   double threshold_contrast = 0.0;
   // The outline is where the contrast falls to this fraction of the fish's own contrast.
   double edge_fraction = 0.5;
   std::string roi_mask_path;        // optional image: non-zero pixels are where the fish may be
+  // Optional round arena (dish, well) in pixels: the search is restricted to it, and a fish
+  // touching its edge is flagged like one touching the image edge. radius 0: none.
+  double arena_x_px = 0, arena_y_px = 0, arena_radius_px = 0;
   double fps = 0.0;                 // > 0: overrides the container's frame rate
   double pixels_per_metre = 0.0;    // scale, or
   double body_length_m = 0.0;       // scale from the median tracked length
   std::string camera_offsets_path;  // optional CSV frame,x_m,y_m: world position of pixel (0,0)
-  int median_samples = 25;          // frames sampled for the median background
+  int median_samples = 25;          // frames sampled for the median/static/auto background
   bool threaded = true;             // decode on a second thread
 };
 
@@ -77,7 +89,8 @@ struct Observation {
   std::vector<double> half_width_px;
   double length_px = 0.0;
   double quality = 0.0;              // 0..1
-  double head_score = 0.0;           // > 0: end A looks like the head (blunter)
+  double head_score = 0.0;           // > 0: end A looks like the head (blunter, darker)
+  double blob_area_px = 0.0;         // segmented area, full-resolution pixels
   std::string flag;                  // empty: tracked
   bool ok() const { return flag.empty(); }
 };
@@ -90,7 +103,13 @@ struct ClipModel {
   double threshold_contrast = 0;  // segmentation threshold (contrast fraction)
   double fish_width_px = 0;       // rough full width, sets the background filter size
   cv::Mat median_background;      // CV_32F full size (Background::median), else empty
-  cv::Mat roi_mask;               // CV_8U full size, or empty
+  cv::Mat roi_mask;               // CV_8U full size (--roi and --arena together), or empty
+  bool round_arena = false;       // roi_mask is (or includes) an arena's disc
+  Background background = Background::flat;  // as used (automatic resolved)
+  cv::Mat static_background;      // CV_32F full size (Background::static_camera), else empty
+  double expected_area_px = 0;    // fish area on the sampled frames (0: unknown)
+  double expected_length_px = 0;  // fish length on the sampled frames (0: unknown)
+  std::string background_choice;  // how `automatic` decided (empty otherwise)
 };
 
 // Learns a ClipModel from sample frames (the first frame at least).
