@@ -1,4 +1,4 @@
-# koi_tracking_bench: frames per second of koi track on rendered 640x512 and 1920x1080 videos
+# koi_tracking_bench: frames per second of koi track on rendered 640x512, 1024x1024 and 1920x1080 videos
 # (decode, processing and end to end measured separately). Needs koi_render for the videos.
 if(TARGET koi_render)
   add_executable(koi_tracking_bench tracking_bench.cpp)

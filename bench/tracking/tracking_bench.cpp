@@ -1,4 +1,5 @@
-// Tracking speed (issue 3: >= 500 fps at 640x512 on the 2-core machine). Renders MJPEG videos
+// Tracking speed (issue 3: >= 500 fps at 640x512, issue 21: >= 300 fps at 1024x1024, on the
+// 2-core machine). Renders MJPEG videos
 // of the MT case with noise, blur, uneven light and specks, then reports frames per second for
 //   decode      reading + decoding + grey conversion only (FrameSource),
 //   process     per-frame tracking of frames already in memory (FrameTracker),
@@ -112,7 +113,7 @@ int main(int argc, char** argv) {
   std::printf("wall-clock frames/s (and per CPU-second in brackets)\n");
   std::printf("%-28s %18s %18s %12s %14s\n", "video", "decode", "process", "end-to-end", "e2e 1 thread");
   struct Size { int w, h; };
-  for (Size s : {Size{640, 512}, Size{1920, 1080}}) {
+  for (Size s : {Size{640, 512}, Size{1024, 1024}, Size{1920, 1080}}) {
     koi::RenderOptions o;
     o.width_px = s.w;
     o.height_px = s.h;

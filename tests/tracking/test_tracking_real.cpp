@@ -86,4 +86,60 @@ TEST(TrackingReal, TroutEveryFrameTrackedSteadyLengthNoFlips) {
   EXPECT_EQ(clip_stats(m).flips, 0);
 }
 
+// The larval clips are regression guards at the levels reached now (docs/tracking.md), not yet
+// issue 21's goals (>= 95 % tracked, CV < 5 %, no flips): the coloured marks burned in along
+// the tail break up a tail that is faint to begin with. The README's body lengths (about 40 and
+// 45 px) tell the larva from the dish wall that the flat background used to track.
+TEST(TrackingReal, LarvaInADishWithALoomingStimulus) {
+  const std::string path = kReal + "/larva_dish_looming.mp4";
+  if (!std::filesystem::exists(path)) GTEST_SKIP() << "real recording not found: " << path;
+  koi::MidlineSet m = track_real(path);
+  ClipStats st = clip_stats(m);
+  std::printf("looming: %d of %d tracked, length %.1f px, CV %.2f %%, %d flips; %s\n", st.tracked, st.frames,
+              st.mean_length_px, 100 * st.length_cv, st.flips, m.meta.value("background_choice", "").c_str());
+  ASSERT_EQ(st.frames, 400);
+  EXPECT_EQ(m.meta.value("background", ""), "static");
+  EXPECT_GE(st.tracked, 0.75 * st.frames);
+  EXPECT_GT(st.mean_length_px, 35.0);
+  EXPECT_LT(st.mean_length_px, 60.0);
+  EXPECT_LT(st.length_cv, 0.13);
+  EXPECT_LE(st.flips, 2);
+}
+
+TEST(TrackingReal, LarvaInAPetriDishWithARimAndAPreyDot) {
+  const std::string path = kReal + "/larva_dish_prey.mp4";
+  if (!std::filesystem::exists(path)) GTEST_SKIP() << "real recording not found: " << path;
+  koi::MidlineSet m = track_real(path);
+  ClipStats st = clip_stats(m);
+  std::printf("prey: %d of %d tracked, length %.1f px, CV %.2f %%, %d flips; %s\n", st.tracked, st.frames,
+              st.mean_length_px, 100 * st.length_cv, st.flips, m.meta.value("background_choice", "").c_str());
+  ASSERT_EQ(st.frames, 124);
+  EXPECT_EQ(m.meta.value("background", ""), "static");
+  EXPECT_GE(st.tracked, 0.85 * st.frames);
+  EXPECT_GT(st.mean_length_px, 35.0);
+  EXPECT_LT(st.mean_length_px, 65.0);
+  EXPECT_LT(st.length_cv, 0.13);
+  EXPECT_LE(st.flips, 2);
+}
+
+// The head is pinned at the top of the frame, the tail hangs down: the snout must be the upper
+// end in every tracked frame. The pinned head is part of the static background, so the midline
+// covers the moving body and tail (about 70 of the README's 110 px).
+TEST(TrackingReal, HeadFixedLarvaTailOverMovingStripes) {
+  const std::string path = kReal + "/larva_headfixed_tail.mp4";
+  if (!std::filesystem::exists(path)) GTEST_SKIP() << "real recording not found: " << path;
+  koi::MidlineSet m = track_real(path);
+  ClipStats st = clip_stats(m);
+  std::printf("head-fixed: %d of %d tracked, length %.1f px, CV %.2f %%, %d flips; %s, polarity %s\n", st.tracked,
+              st.frames, st.mean_length_px, 100 * st.length_cv, st.flips,
+              m.meta.value("background_choice", "").c_str(), m.meta.value("polarity", "").c_str());
+  ASSERT_EQ(st.frames, 400);
+  EXPECT_EQ(m.meta.value("polarity", ""), "dark fish on light background");
+  EXPECT_GE(st.tracked, 0.95 * st.frames);
+  EXPECT_LT(st.length_cv, 0.09);
+  EXPECT_EQ(st.flips, 0);
+  for (const auto& f : m.frames)
+    if (f.ok()) EXPECT_LT(f.points_px.front().y(), f.points_px.back().y()) << "snout below the tail at frame " << f.frame;
+}
+
 }  // namespace

@@ -27,6 +27,17 @@ const Blob* best_learning_blob(std::vector<Blob>& blobs, double border_weight = 
   return best;
 }
 
+// The strongest compact blob away from the frame's border that each polarity's flat
+// background leaves (integrated contrast).
+double polarity_evidence(const cv::Mat& small, bool dark) {
+  cv::Mat bg, contrast, labels;
+  flat_background(small, dark, std::min(small.cols, small.rows) / 12.0, bg);
+  contrast_image(small, bg, dark, contrast);
+  auto blobs = find_blobs(contrast, std::clamp(otsu_contrast(contrast), 0.08, 0.6), cv::Mat(), labels);
+  const Blob* best = best_learning_blob(blobs, 0.0);
+  return best ? best->sum_contrast : 0.0;
+}
+
 ClipModel learn_one(const std::vector<cv::Mat>& samples, const TrackOptions& opt, Background mode) {
   ClipModel m;
   m.background = mode;
@@ -42,6 +53,11 @@ ClipModel learn_one(const std::vector<cv::Mat>& samples, const TrackOptions& opt
     cv::Mat bin;
     cv::threshold(small, bin, 0, 255, cv::THRESH_BINARY | cv::THRESH_OTSU);
     m.dark_fish = cv::countNonZero(bin) * 2 > static_cast<int>(bin.total());
+    // Wide dark stripes (a projected grating) make the dark class the majority even with a
+    // dark fish: the dark object the flat background isolates overrules the split when it is
+    // twice as strong as the light one. Not the other way: a bright prey dot or glare on a
+    // light dish would then pass for a light fish.
+    if (!m.dark_fish && polarity_evidence(small, true) > 2.0 * polarity_evidence(small, false)) m.dark_fish = true;
   } else {
     m.dark_fish = opt.polarity == Polarity::dark_on_light;
   }
