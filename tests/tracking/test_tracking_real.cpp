@@ -90,37 +90,27 @@ TEST(TrackingReal, TroutEveryFrameTrackedSteadyLengthNoFlips) {
 // issue 21's goals (>= 95 % tracked, CV < 5 %, no flips): the coloured marks burned in along
 // the tail break up a tail that is faint to begin with. The README's body lengths (about 40 and
 // 45 px) tell the larva from the dish wall that the flat background used to track.
-TEST(TrackingReal, LarvaInADishWithALoomingStimulus) {
-  const std::string path = kReal + "/larva_dish_looming.mp4";
+// A free-swimming larva in a dish: the static background must be chosen (the wall is not the
+// fish), and frames tracked, length, CV and flips stay at the measured levels.
+void expect_larva_in_dish(const std::string& name, int frames, double min_tracked_fraction, double max_length_px) {
+  const std::string path = kReal + "/" + name;
   if (!std::filesystem::exists(path)) GTEST_SKIP() << "real recording not found: " << path;
   koi::MidlineSet m = track_real(path);
   ClipStats st = clip_stats(m);
-  std::printf("looming: %d of %d tracked, length %.1f px, CV %.2f %%, %d flips; %s\n", st.tracked, st.frames,
+  std::printf("%s: %d of %d tracked, length %.1f px, CV %.2f %%, %d flips; %s\n", name.c_str(), st.tracked, st.frames,
               st.mean_length_px, 100 * st.length_cv, st.flips, m.meta.value("background_choice", "").c_str());
-  ASSERT_EQ(st.frames, 400);
+  ASSERT_EQ(st.frames, frames);
   EXPECT_EQ(m.meta.value("background", ""), "static");
-  EXPECT_GE(st.tracked, 0.75 * st.frames);
+  EXPECT_GE(st.tracked, min_tracked_fraction * st.frames);
   EXPECT_GT(st.mean_length_px, 35.0);
-  EXPECT_LT(st.mean_length_px, 60.0);
+  EXPECT_LT(st.mean_length_px, max_length_px);
   EXPECT_LT(st.length_cv, 0.13);
   EXPECT_LE(st.flips, 2);
 }
 
-TEST(TrackingReal, LarvaInAPetriDishWithARimAndAPreyDot) {
-  const std::string path = kReal + "/larva_dish_prey.mp4";
-  if (!std::filesystem::exists(path)) GTEST_SKIP() << "real recording not found: " << path;
-  koi::MidlineSet m = track_real(path);
-  ClipStats st = clip_stats(m);
-  std::printf("prey: %d of %d tracked, length %.1f px, CV %.2f %%, %d flips; %s\n", st.tracked, st.frames,
-              st.mean_length_px, 100 * st.length_cv, st.flips, m.meta.value("background_choice", "").c_str());
-  ASSERT_EQ(st.frames, 124);
-  EXPECT_EQ(m.meta.value("background", ""), "static");
-  EXPECT_GE(st.tracked, 0.85 * st.frames);
-  EXPECT_GT(st.mean_length_px, 35.0);
-  EXPECT_LT(st.mean_length_px, 65.0);
-  EXPECT_LT(st.length_cv, 0.13);
-  EXPECT_LE(st.flips, 2);
-}
+TEST(TrackingReal, LarvaInADishWithALoomingStimulus) { expect_larva_in_dish("larva_dish_looming.mp4", 400, 0.75, 60.0); }
+
+TEST(TrackingReal, LarvaInAPetriDishWithARimAndAPreyDot) { expect_larva_in_dish("larva_dish_prey.mp4", 124, 0.85, 65.0); }
 
 // The head is pinned at the top of the frame, the tail hangs down: the snout must be the upper
 // end in every tracked frame. The pinned head is part of the static background, so the midline
