@@ -49,7 +49,8 @@ struct FrameTracker::State {
   TrackOptions opt;
   cv::Mat roi_small;
   cv::Mat roi_rim_small;  // the region's outermost pixels: a blob on them touches its edge
-  cv::Mat median_small, static_small;
+  cv::Mat median_small, static_small, static_mean;
+  StaticScratch static_tmp;
   bool have_prev = false;
   cv::Point2d prev_centroid;
   double prev_area = 0, prev_length_small = 0;
@@ -64,7 +65,10 @@ FrameTracker::FrameTracker(ClipModel model, TrackOptions options) : state_(std::
   {
     int k = s.model.coarse_factor;
     if (!s.model.median_background.empty()) shrink(s.model.median_background, k, s.median_small);
-    if (!s.model.static_background.empty()) shrink(s.model.static_background, k, s.static_small);
+    if (!s.model.static_background.empty()) {
+      shrink(s.model.static_background, k, s.static_small);
+      local_mean(s.static_small, static_window(s.model.fish_width_px / k), s.static_mean);
+    }
     if (!s.model.roi_mask.empty()) {
       cv::Mat r;
       shrink(s.model.roi_mask, k, r);
@@ -87,7 +91,8 @@ Observation FrameTracker::track(const cv::Mat& gray) {
   shrink(gray, k, s.small);
   const double width_small = s.model.fish_width_px / k;
   if (!s.median_small.empty()) s.bg = s.median_small;
-  else if (!s.static_small.empty()) static_background(s.small, s.static_small, s.model.dark_fish, width_small, s.bg);
+  else if (!s.static_small.empty())
+    static_background(s.small, s.static_small, s.static_mean, s.model.dark_fish, width_small, s.bg, s.static_tmp);
   else flat_background(s.small, s.model.dark_fish, width_small, s.bg);
   contrast_image(s.small, s.bg, s.model.dark_fish, s.contrast);
   std::vector<Blob> blobs = find_blobs(s.contrast, s.model.threshold_contrast,

@@ -44,31 +44,38 @@ void flat_background(const cv::Mat& small, bool dark, double fish_width_small, c
   else bg = f;
 }
 
-void static_background(const cv::Mat& small, const cv::Mat& static_small, bool dark, double fish_width_small,
-                       cv::Mat& bg) {
-  cv::Mat flat;
-  flat_background(small, dark, fish_width_small, flat);
+int static_window(double fish_width_small) {
+  return 2 * static_cast<int>(std::lround(7.5 * std::max(fish_width_small, 1.0))) + 1;
+}
+
+void local_mean(const cv::Mat& in, int window, cv::Mat& out) {
+  cv::blur(in, out, {window, window}, {-1, -1}, cv::BORDER_REFLECT);
+}
+
+void static_background(const cv::Mat& small, const cv::Mat& static_small, const cv::Mat& static_mean, bool dark,
+                       double fish_width_small, cv::Mat& bg, StaticScratch& tmp) {
+  flat_background(small, dark, fish_width_small, tmp.flat);
   // Light that changes (a stimulus darkening the arena, a lamp flickering) is followed by the
   // ratio of the frame's and the static image's local means over many fish widths, where the
   // fish itself is a few per cent of the area.
-  int window = 2 * static_cast<int>(std::lround(7.5 * std::max(fish_width_small, 1.0))) + 1;
-  cv::Mat f, mean_frame, mean_static, gain;
-  small.convertTo(f, CV_32F);
-  cv::blur(f, mean_frame, {window, window}, {-1, -1}, cv::BORDER_REFLECT);
-  cv::blur(static_small, mean_static, {window, window}, {-1, -1}, cv::BORDER_REFLECT);
-  cv::divide(mean_frame, cv::max(mean_static, 1.0f), gain);
-  cv::Mat scaled = static_small.mul(gain);
-  if (dark) cv::min(flat, scaled, bg);
-  else cv::max(flat, scaled, bg);
+  const int window = static_window(fish_width_small);
+  small.convertTo(tmp.frame, CV_32F);
+  local_mean(tmp.frame, window, tmp.mean_frame);
+  cv::divide(tmp.mean_frame, cv::max(static_mean, 1.0f), tmp.gain);
+  cv::multiply(static_small, tmp.gain, tmp.scaled);
+  if (dark) cv::min(tmp.flat, tmp.scaled, bg);
+  else cv::max(tmp.flat, tmp.scaled, bg);
 }
 
 void model_background(const ClipModel& m, const cv::Mat& small, int k, double fish_width_small, cv::Mat& bg) {
   if (!m.median_background.empty()) {
     shrink(m.median_background, k, bg);
   } else if (!m.static_background.empty()) {
-    cv::Mat st;
+    cv::Mat st, st_mean;
     shrink(m.static_background, k, st);
-    static_background(small, st, m.dark_fish, fish_width_small, bg);
+    local_mean(st, static_window(fish_width_small), st_mean);
+    StaticScratch tmp;
+    static_background(small, st, st_mean, m.dark_fish, fish_width_small, bg, tmp);
   } else {
     flat_background(small, m.dark_fish, fish_width_small, bg);
   }
@@ -123,6 +130,15 @@ double blob_width(const cv::Mat& mask) {
 void percentile_image(const std::vector<cv::Mat>& frames, double q, cv::Mat& out) {
   const int n = static_cast<int>(frames.size());
   const int rank = std::clamp(static_cast<int>(std::lround(q * (n - 1))), 0, n - 1);
+  if (rank == 0 || rank == n - 1) {  // the extremes need no sorting: whole-image min/max
+    cv::Mat acc = frames[0].clone();
+    for (int k = 1; k < n; ++k) {
+      if (rank == 0) cv::min(acc, frames[k], acc);
+      else cv::max(acc, frames[k], acc);
+    }
+    acc.convertTo(out, CV_32F);
+    return;
+  }
   out.create(frames[0].size(), CV_32F);
   std::vector<uchar> v(n);
   for (int y = 0; y < out.rows; ++y) {

@@ -32,9 +32,15 @@ void flat_background(const cv::Mat& small, bool dark, double fish_width_small, c
 // Static-camera background of one shrunk frame: the learnt static image scaled by the frame's
 // local brightness (relative to the static image's, over many fish widths), and per pixel whichever of it and the flat background leaves the
 // smaller contrast (static structures vanish in the first, moving large stimuli and local
-// light changes in the second). static_small: the static image shrunk like `small`.
-void static_background(const cv::Mat& small, const cv::Mat& static_small, bool dark, double fish_width_small,
-                       cv::Mat& bg);
+// light changes in the second). static_small: the static image shrunk like `small`;
+// static_mean: local_mean(static_small, static_window(fish_width_small)), constant per clip.
+struct StaticScratch {  // reused between frames: no allocation per frame
+  cv::Mat flat, frame, mean_frame, gain, scaled;
+};
+int static_window(double fish_width_small);
+void local_mean(const cv::Mat& in, int window, cv::Mat& out);
+void static_background(const cv::Mat& small, const cv::Mat& static_small, const cv::Mat& static_mean, bool dark,
+                       double fish_width_small, cv::Mat& bg, StaticScratch& tmp);
 
 // Background of a shrunk frame (factor k) under the model: median, static or flat.
 void model_background(const ClipModel& m, const cv::Mat& small, int k, double fish_width_small, cv::Mat& bg);
