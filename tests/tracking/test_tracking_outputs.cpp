@@ -113,6 +113,45 @@ TEST(TrackingOutputs, AutoBackgroundIgnoresAStaticDecoyWithoutAMask) {
   fs::remove_all(dir);
 }
 
+// A round arena (--arena x,y,r) restricts the search like a mask and its rim counts as an edge.
+TEST(TrackingOutputs, ArenaHidesADecoyOutsideItAndFlagsAFishOnItsRim) {
+  fs::path dir = temp_dir("arena");
+  for (int i = 0; i < 6; ++i) {
+    cv::Mat img(240, 400, CV_8U, cv::Scalar(220));
+    draw_fish(img, 60 + 4 * i, 80);
+    cv::rectangle(img, {40, 200}, {360, 230}, cv::Scalar(30), cv::FILLED);  // darker and larger
+    char name[32];
+    std::snprintf(name, sizeof name, "img_%02d.png", i);
+    cv::imwrite((dir / name).string(), img);
+  }
+  const std::string input = (dir / "img_*.png").string();
+  koi::tracking::TrackOptions o;
+  o.fps = 30;
+  o.pixels_per_metre = 1000;
+  o.background = koi::tracking::Background::flat;  // keeps the bar, so only the arena can hide it
+  koi::MidlineSet without = koi::tracking::track(input, o);
+  EXPECT_GT(std::abs(without.frames[0].points_px.front().y() - 80), 20.0);  // the bar wins
+  // The fish spans x = 60..260 over the clip, within 90 px of (150, 80); the bar is 120 px away.
+  o.arena_x_px = 150, o.arena_y_px = 80, o.arena_radius_px = 100;
+  koi::MidlineSet with = koi::tracking::track(input, o);
+  ASSERT_EQ(with.frames.size(), 6u);
+  EXPECT_EQ(with.meta["arena_px"].value("radius", 0.0), 100.0);
+  for (const auto& f : with.frames) {
+    ASSERT_TRUE(f.ok()) << f.flag;
+    EXPECT_NEAR(f.points_px.front().y(), 80, 2.0);
+    EXPECT_NEAR(f.length_m * 1000, 160, 3.0);
+  }
+  // A smaller arena cuts through the fish: its frames are flagged, with the points kept.
+  o.arena_radius_px = 70;
+  koi::MidlineSet cut = koi::tracking::track(input, o);
+  ASSERT_EQ(cut.frames.size(), 6u);
+  EXPECT_EQ(cut.frames[0].flag, "fish touches the arena edge");
+  EXPECT_FALSE(cut.frames[0].points_px.empty());
+  o.arena_x_px = 5000;
+  EXPECT_THROW(koi::tracking::track(input, o), koi::tracking::TrackingError);  // outside the frame
+  fs::remove_all(dir);
+}
+
 TEST(TrackingOutputs, RegionOfInterestHidesADecoy) {
   fs::path dir = temp_dir("roi");
   std::string input = write_sequence(dir, true);
