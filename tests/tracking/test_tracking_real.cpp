@@ -20,10 +20,11 @@ struct ClipStats {
   double mean_length_px = 0, length_cv = 0;
 };
 
-// A flip: between two tracked frames at most 10 frames apart, the labelled snout lands nearer
-// the previous tail tip than the previous snout (and the tail tip nearer the previous snout).
-// The ends of a fish move far less than a body length between frames, so only a swapped
-// labelling matches the swapped ends better.
+// A flip: between two tracked frames at most 10 frames apart, the labels swapped match the
+// previous frame's ends better than kept, by more than 0.2 L (summed end distances). The ends
+// of a fish move far less than a body length between frames, so only a swapped labelling
+// matches the swapped ends better; the margin leaves out a fish curled into a C whose two
+// ends nearly touch, where position cannot tell them apart.
 ClipStats clip_stats(const koi::MidlineSet& m) {
   ClipStats st;
   st.frames = static_cast<int>(m.frames.size());
@@ -36,7 +37,8 @@ ClipStats clip_stats(const koi::MidlineSet& m) {
       auto d = [](const koi::Vec2& a, const koi::Vec2& b) { return (a - b).norm(); };
       const koi::Vec2 &h = f.points_px.front(), &t = f.points_px.back();
       const koi::Vec2 &ph = prev->points_px.front(), &pt = prev->points_px.back();
-      if (d(h, pt) + d(t, ph) < d(h, ph) + d(t, pt)) ++st.flips;
+      const double L = f.length_m * m.pixels_per_metre;
+      if (d(h, pt) + d(t, ph) < d(h, ph) + d(t, pt) - 0.2 * L) ++st.flips;
     }
     prev = &f;
   }
@@ -87,7 +89,7 @@ TEST(TrackingReal, TroutEveryFrameTrackedSteadyLengthNoFlips) {
 }
 
 // The larval clips are regression guards at the levels reached now (docs/tracking.md), not yet
-// issue 21's goals (>= 95 % tracked, CV < 5 %, no flips): the coloured marks burned in along
+// issue 21's goals (>= 95 % tracked, CV < 5 %): the coloured marks burned in along
 // the tail break up a tail that is faint to begin with. The README's body lengths (about 40 and
 // 45 px) tell the larva from the dish wall that the flat background used to track.
 // A free-swimming larva in a dish: the static background must be chosen (the wall is not the
@@ -105,7 +107,7 @@ void expect_larva_in_dish(const std::string& name, int frames, double min_tracke
   EXPECT_GT(st.mean_length_px, 35.0);
   EXPECT_LT(st.mean_length_px, max_length_px);
   EXPECT_LT(st.length_cv, 0.13);
-  EXPECT_LE(st.flips, 2);
+  EXPECT_EQ(st.flips, 0);
 }
 
 TEST(TrackingReal, LarvaInADishWithALoomingStimulus) { expect_larva_in_dish("larva_dish_looming.mp4", 400, 0.75, 60.0); }

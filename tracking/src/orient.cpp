@@ -2,6 +2,7 @@
 // wide, a fin hides the peduncle); the ends barely move between frames. A two-state Viterbi pass
 // ("end A is the head" or not) with shape as the per-frame evidence, end-to-end continuity as
 // the transition cost and motion towards the head as a weak prior gives one consistent labelling.
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <limits>
@@ -33,9 +34,22 @@ std::vector<bool> choose_heads(const std::vector<Observation>& obs, const std::v
   const int n = static_cast<int>(obs.size());
   std::vector<bool> a_is_head(n, true);
   auto offset = [&](int i) { return i < static_cast<int>(offsets_px.size()) ? offsets_px[i] : cv::Point2d(0, 0); };
+  // A frame whose length is far from the clip's median holds some other object (or part of
+  // one); chained in, it would cut the continuity between its neighbours and let them flip.
+  // Such frames are flagged later (track.cpp) with the same 30 % rule.
+  std::vector<double> lengths;
+  for (const auto& o : obs)
+    if (o.ok() && o.length_px > 0) lengths.push_back(o.length_px);
+  double median = 0;
+  if (!lengths.empty()) {
+    std::nth_element(lengths.begin(), lengths.begin() + lengths.size() / 2, lengths.end());
+    median = lengths[lengths.size() / 2];
+  }
   std::vector<int> good;
   for (int i = 0; i < n; ++i)
-    if (!obs[i].points.empty() && obs[i].length_px > 0) good.push_back(i);
+    if (!obs[i].points.empty() && obs[i].length_px > 0 &&
+        (median <= 0 || std::abs(obs[i].length_px / median - 1.0) <= 0.3))
+      good.push_back(i);
   if (good.empty()) return a_is_head;
 
   const double inf = std::numeric_limits<double>::infinity();
