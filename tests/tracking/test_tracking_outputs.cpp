@@ -1,6 +1,7 @@
 // Outputs and options: CSV columns, overlay video, camera offsets (world coordinates), and the
 // region-of-interest mask that hides a decoy.
 #include <filesystem>
+#include <functional>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -40,16 +41,31 @@ void draw_fish(cv::Mat& img, double x, double y) {
   cv::fillPoly(img, std::vector<std::vector<cv::Point>>{body}, cv::Scalar(40), cv::LINE_AA);
 }
 
-std::string write_sequence(const fs::path& dir, bool decoy, int frames = 6, double x0 = 60, double step = 4) {
+// Writes frames img_00.png ... drawn by draw(img, i) on a light 400x240 background; returns
+// their glob.
+std::string write_frames(const fs::path& dir, int frames, const std::function<void(cv::Mat&, int)>& draw) {
   for (int i = 0; i < frames; ++i) {
     cv::Mat img(240, 400, CV_8U, cv::Scalar(220));
-    draw_fish(img, x0 + step * i, 80);
-    if (decoy) cv::rectangle(img, {40, 170}, {360, 200}, cv::Scalar(30), cv::FILLED);  // a dark bar, bigger
+    draw(img, i);
     char name[32];
     std::snprintf(name, sizeof name, "img_%02d.png", i);
     cv::imwrite((dir / name).string(), img);
   }
   return (dir / "img_*.png").string();
+}
+
+std::string write_sequence(const fs::path& dir, bool decoy, int frames = 6, double x0 = 60, double step = 4) {
+  return write_frames(dir, frames, [&](cv::Mat& img, int i) {
+    draw_fish(img, x0 + step * i, 80);
+    if (decoy) cv::rectangle(img, {40, 170}, {360, 200}, cv::Scalar(30), cv::FILLED);  // a dark bar, bigger
+  });
+}
+
+koi::tracking::TrackOptions options_30fps() {
+  koi::tracking::TrackOptions o;
+  o.fps = 30;
+  o.pixels_per_metre = 1000;
+  return o;
 }
 
 TEST(TrackingOutputs, CsvOverlayAndCameraOffsets) {
@@ -116,18 +132,11 @@ TEST(TrackingOutputs, AutoBackgroundIgnoresAStaticDecoyWithoutAMask) {
 // A round arena (--arena x,y,r) restricts the search like a mask and its rim counts as an edge.
 TEST(TrackingOutputs, ArenaHidesADecoyOutsideItAndFlagsAFishOnItsRim) {
   fs::path dir = temp_dir("arena");
-  for (int i = 0; i < 6; ++i) {
-    cv::Mat img(240, 400, CV_8U, cv::Scalar(220));
+  const std::string input = write_frames(dir, 6, [](cv::Mat& img, int i) {
     draw_fish(img, 60 + 4 * i, 80);
     cv::rectangle(img, {40, 200}, {360, 230}, cv::Scalar(30), cv::FILLED);  // darker and larger
-    char name[32];
-    std::snprintf(name, sizeof name, "img_%02d.png", i);
-    cv::imwrite((dir / name).string(), img);
-  }
-  const std::string input = (dir / "img_*.png").string();
-  koi::tracking::TrackOptions o;
-  o.fps = 30;
-  o.pixels_per_metre = 1000;
+  });
+  koi::tracking::TrackOptions o = options_30fps();
   o.background = koi::tracking::Background::flat;  // keeps the bar, so only the arena can hide it
   koi::MidlineSet without = koi::tracking::track(input, o);
   EXPECT_GT(std::abs(without.frames[0].points_px.front().y() - 80), 20.0);  // the bar wins
@@ -149,6 +158,37 @@ TEST(TrackingOutputs, ArenaHidesADecoyOutsideItAndFlagsAFishOnItsRim) {
   EXPECT_FALSE(cut.frames[0].points_px.empty());
   o.arena_x_px = 5000;
   EXPECT_THROW(koi::tracking::track(input, o), koi::tracking::TrackingError);  // outside the frame
+  fs::remove_all(dir);
+}
+
+// A fish that rests in one place for most of the clip, then darts forward (head first, to the
+// left, clear of where it rested) while the light dims by 30 % (a stimulus darkening the
+// arena): the median of the frames holds the resting fish, the static model's brightest
+// sample does not, and the dimmed frames are tracked as well.
+TEST(TrackingOutputs, StaticBackgroundKeepsAFishThatRestsAndLightThatDims) {
+  fs::path dir = temp_dir("rest");
+  const int frames = 10;
+  auto head_x = [](int i) { return i < 8 ? 220.0 : 20.0; };
+  const std::string input = write_frames(dir, frames, [&](cv::Mat& img, int i) {
+    cv::circle(img, {300, 190}, 6, cv::Scalar(90), cv::FILLED);  // a static speck
+    draw_fish(img, head_x(i), 80);
+    if (i >= 8) img.convertTo(img, CV_8U, 0.7);
+  });
+  koi::tracking::TrackOptions o = options_30fps();
+  o.background = koi::tracking::Background::median;
+  koi::MidlineSet median = koi::tracking::track(input, o);
+  ASSERT_EQ(median.frames.size(), 10u);
+  EXPECT_FALSE(median.frames[0].ok() && std::abs(median.frames[0].length_m * 1000 - 160) < 5)
+      << "the median background should have swallowed the resting fish";
+  o.background = koi::tracking::Background::static_camera;
+  koi::MidlineSet fixed = koi::tracking::track(input, o);
+  ASSERT_EQ(fixed.frames.size(), 10u);
+  for (const auto& f : fixed.frames) {
+    ASSERT_TRUE(f.ok()) << "frame " << f.frame << ": " << f.flag;
+    EXPECT_NEAR(f.points_px.front().x(), head_x(f.frame), 2.0) << "frame " << f.frame;
+    EXPECT_NEAR(f.points_px.front().y(), 80, 2.0);
+    EXPECT_NEAR(f.length_m * 1000, 160, 3.0);
+  }
   fs::remove_all(dir);
 }
 
