@@ -117,6 +117,72 @@ double median_of(std::vector<double> v) {
   return v[v.size() / 2];
 }
 
+// Appends one MidlineFrame per observation: head first, scale and camera offsets applied,
+// lengths far from the clip's median flagged. Returns the number of flagged frames.
+int append_frames(std::vector<Observation>& obs, const std::vector<bool>& a_is_head,
+                  const std::map<int, cv::Point2d>& camera, double median_length, MidlineSet& out) {
+  const double ppm = out.pixels_per_metre;
+  int flagged = 0;
+  for (std::size_t i = 0; i < obs.size(); ++i) {
+    Observation& o = obs[i];
+    MidlineFrame mf;
+    mf.frame = static_cast<int>(i);
+    mf.time_s = static_cast<double>(i) / out.fps;
+    if (!o.points.empty() && !a_is_head[i]) {
+      std::reverse(o.points.begin(), o.points.end());
+      std::reverse(o.half_width_px.begin(), o.half_width_px.end());
+    }
+    if (o.ok() && median_length > 0 && std::abs(o.length_px / median_length - 1.0) > 0.3)
+      o.flag = "length far from the clip's median";
+    cv::Point2d cam(0, 0);
+    if (!camera.empty()) {
+      auto it = camera.find(mf.frame);
+      if (it == camera.end()) {
+        if (o.flag.empty()) o.flag = "no camera offset for this frame";
+      } else {
+        cam = it->second;
+      }
+    }
+    for (std::size_t p = 0; p < o.points.size(); ++p) {
+      // Pixel centres are integers, both here (OpenCV) and in the format (docs/formats.md).
+      double x = o.points[p].x, y = o.points[p].y;
+      mf.points_px.emplace_back(x, y);
+      mf.points_m.emplace_back(x / ppm + cam.x, -y / ppm + cam.y);
+    }
+    mf.half_width_px = o.half_width_px;
+    mf.length_m = o.length_px / ppm;
+    mf.quality = o.ok() ? std::clamp(o.quality, 0.0, 1.0) : std::min(o.quality, 0.5);
+    mf.flag = o.flag;
+    if (!mf.ok()) ++flagged;
+    out.frames.push_back(std::move(mf));
+  }
+  return flagged;
+}
+
+// What koi track records about how it tracked the clip (koi.midlines/1 "meta").
+nlohmann::json clip_meta(const TrackOptions& opt, const ClipModel& model, bool is_video, int flagged,
+                         double median_length, bool interrupted) {
+  nlohmann::json meta = {
+      {"generator", "koi track"},
+      {"input_kind", is_video ? "video" : "image sequence"},
+      {"frames_flagged", flagged},
+      {"polarity", model.dark_fish ? "dark fish on light background" : "light fish on dark background"},
+      {"background", background_name(model.background)},
+      {"threshold_contrast", model.threshold_contrast},
+      {"edge_fraction", opt.edge_fraction},
+      {"coarse_factor", model.coarse_factor},
+      {"median_length_px", median_length},
+      {"scale_source", opt.pixels_per_metre > 0 ? "pixels_per_metre" : "body_length"},
+      {"interrupted", interrupted}};
+  if (!model.background_choice.empty()) meta["background_choice"] = model.background_choice;
+  if (opt.body_length_m > 0) meta["body_length_m"] = opt.body_length_m;
+  if (!opt.camera_offsets_path.empty()) meta["camera_offsets"] = opt.camera_offsets_path;
+  if (!opt.roi_mask_path.empty()) meta["roi_mask"] = opt.roi_mask_path;
+  if (opt.arena_radius_px > 0)
+    meta["arena_px"] = {{"x", opt.arena_x_px}, {"y", opt.arena_y_px}, {"radius", opt.arena_radius_px}};
+  return meta;
+}
+
 }  // namespace
 
 MidlineSet track(const std::string& input, const TrackOptions& opt, const ProgressCallback& progress,
@@ -244,57 +310,8 @@ MidlineSet track(const std::string& input, const TrackOptions& opt, const Progre
   std::vector<bool> a_is_head = choose_heads(obs, offsets_px);
 
   out.world_coordinates = !camera.empty();
-  int flagged = 0;
-  for (std::size_t i = 0; i < obs.size(); ++i) {
-    Observation& o = obs[i];
-    MidlineFrame mf;
-    mf.frame = static_cast<int>(i);
-    mf.time_s = static_cast<double>(i) / out.fps;
-    if (!o.points.empty() && !a_is_head[i]) {
-      std::reverse(o.points.begin(), o.points.end());
-      std::reverse(o.half_width_px.begin(), o.half_width_px.end());
-    }
-    if (o.ok() && median_length > 0 && std::abs(o.length_px / median_length - 1.0) > 0.3)
-      o.flag = "length far from the clip's median";
-    cv::Point2d cam(0, 0);
-    if (!camera.empty()) {
-      auto it = camera.find(mf.frame);
-      if (it == camera.end()) {
-        if (o.flag.empty()) o.flag = "no camera offset for this frame";
-      } else {
-        cam = it->second;
-      }
-    }
-    for (std::size_t p = 0; p < o.points.size(); ++p) {
-      // Pixel centres are integers, both here (OpenCV) and in the format (docs/formats.md).
-      double x = o.points[p].x, y = o.points[p].y;
-      mf.points_px.emplace_back(x, y);
-      mf.points_m.emplace_back(x / ppm + cam.x, -y / ppm + cam.y);
-    }
-    mf.half_width_px = o.half_width_px;
-    mf.length_m = o.length_px / ppm;
-    mf.quality = o.ok() ? std::clamp(o.quality, 0.0, 1.0) : std::min(o.quality, 0.5);
-    mf.flag = o.flag;
-    if (!mf.ok()) ++flagged;
-    out.frames.push_back(std::move(mf));
-  }
-  out.meta = {{"generator", "koi track"},
-              {"input_kind", src->is_video() ? "video" : "image sequence"},
-              {"frames_flagged", flagged},
-              {"polarity", model.dark_fish ? "dark fish on light background" : "light fish on dark background"},
-              {"background", background_name(model.background)},
-              {"threshold_contrast", model.threshold_contrast},
-              {"edge_fraction", opt.edge_fraction},
-              {"coarse_factor", model.coarse_factor},
-              {"median_length_px", median_length},
-              {"scale_source", opt.pixels_per_metre > 0 ? "pixels_per_metre" : "body_length"},
-              {"interrupted", interrupted}};
-  if (!model.background_choice.empty()) out.meta["background_choice"] = model.background_choice;
-  if (opt.body_length_m > 0) out.meta["body_length_m"] = opt.body_length_m;
-  if (!opt.camera_offsets_path.empty()) out.meta["camera_offsets"] = opt.camera_offsets_path;
-  if (!opt.roi_mask_path.empty()) out.meta["roi_mask"] = opt.roi_mask_path;
-  if (opt.arena_radius_px > 0)
-    out.meta["arena_px"] = {{"x", opt.arena_x_px}, {"y", opt.arena_y_px}, {"radius", opt.arena_radius_px}};
+  const int flagged = append_frames(obs, a_is_head, camera, median_length, out);
+  out.meta = clip_meta(opt, model, src->is_video(), flagged, median_length, interrupted);
   return out;
 }
 
