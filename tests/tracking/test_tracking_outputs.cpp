@@ -1,6 +1,7 @@
 // Outputs and options: CSV columns, overlay video, camera offsets (world coordinates), and the
 // region-of-interest mask that hides a decoy.
 #include <filesystem>
+#include <functional>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -40,16 +41,31 @@ void draw_fish(cv::Mat& img, double x, double y) {
   cv::fillPoly(img, std::vector<std::vector<cv::Point>>{body}, cv::Scalar(40), cv::LINE_AA);
 }
 
-std::string write_sequence(const fs::path& dir, bool decoy) {
-  for (int i = 0; i < 6; ++i) {
+// Writes frames img_00.png ... drawn by draw(img, i) on a light 400x240 background; returns
+// their glob.
+std::string write_frames(const fs::path& dir, int frames, const std::function<void(cv::Mat&, int)>& draw) {
+  for (int i = 0; i < frames; ++i) {
     cv::Mat img(240, 400, CV_8U, cv::Scalar(220));
-    draw_fish(img, 60 + 4 * i, 80);
-    if (decoy) cv::rectangle(img, {40, 170}, {360, 200}, cv::Scalar(30), cv::FILLED);  // a dark bar, bigger
+    draw(img, i);
     char name[32];
     std::snprintf(name, sizeof name, "img_%02d.png", i);
     cv::imwrite((dir / name).string(), img);
   }
   return (dir / "img_*.png").string();
+}
+
+std::string write_sequence(const fs::path& dir, bool decoy, int frames = 6, double x0 = 60, double step = 4) {
+  return write_frames(dir, frames, [&](cv::Mat& img, int i) {
+    draw_fish(img, x0 + step * i, 80);
+    if (decoy) cv::rectangle(img, {40, 170}, {360, 200}, cv::Scalar(30), cv::FILLED);  // a dark bar, bigger
+  });
+}
+
+koi::tracking::TrackOptions options_30fps() {
+  koi::tracking::TrackOptions o;
+  o.fps = 30;
+  o.pixels_per_metre = 1000;
+  return o;
 }
 
 TEST(TrackingOutputs, CsvOverlayAndCameraOffsets) {
@@ -92,12 +108,98 @@ TEST(TrackingOutputs, CsvOverlayAndCameraOffsets) {
   fs::remove_all(dir);
 }
 
+TEST(TrackingOutputs, AutoBackgroundIgnoresAStaticDecoyWithoutAMask) {
+  fs::path dir = temp_dir("auto");
+  // The fish swims more than its length over the clip, so the brightest sample of each pixel
+  // is the background; the bar never moves.
+  std::string input = write_sequence(dir, true, 8, 20, 30);
+  koi::tracking::TrackOptions o;
+  o.fps = 30;
+  o.pixels_per_metre = 1000;
+  o.background = koi::tracking::Background::automatic;
+  koi::MidlineSet m = koi::tracking::track(input, o);
+  ASSERT_EQ(m.frames.size(), 8u);
+  EXPECT_EQ(m.meta.value("background", ""), "static") << m.meta.value("background_choice", "");
+  for (const auto& f : m.frames) {
+    ASSERT_TRUE(f.ok()) << f.flag;
+    EXPECT_NEAR(f.points_px.front().y(), 80, 2.0);  // the fish, not the bar at y = 185
+    EXPECT_NEAR(f.points_px.front().x(), 20 + 30 * f.frame, 2.0);
+    EXPECT_NEAR(f.length_m * 1000, 160, 3.0);
+  }
+  fs::remove_all(dir);
+}
+
+// A round arena (--arena x,y,r) restricts the search like a mask and its rim counts as an edge.
+TEST(TrackingOutputs, ArenaHidesADecoyOutsideItAndFlagsAFishOnItsRim) {
+  fs::path dir = temp_dir("arena");
+  const std::string input = write_frames(dir, 6, [](cv::Mat& img, int i) {
+    draw_fish(img, 60 + 4 * i, 80);
+    cv::rectangle(img, {40, 200}, {360, 230}, cv::Scalar(30), cv::FILLED);  // darker and larger
+  });
+  koi::tracking::TrackOptions o = options_30fps();
+  o.background = koi::tracking::Background::flat;  // keeps the bar, so only the arena can hide it
+  koi::MidlineSet without = koi::tracking::track(input, o);
+  EXPECT_GT(std::abs(without.frames[0].points_px.front().y() - 80), 20.0);  // the bar wins
+  // The fish spans x = 60..260 over the clip, within 90 px of (150, 80); the bar is 120 px away.
+  o.arena_x_px = 150, o.arena_y_px = 80, o.arena_radius_px = 100;
+  koi::MidlineSet with = koi::tracking::track(input, o);
+  ASSERT_EQ(with.frames.size(), 6u);
+  EXPECT_EQ(with.meta["arena_px"].value("radius", 0.0), 100.0);
+  for (const auto& f : with.frames) {
+    ASSERT_TRUE(f.ok()) << f.flag;
+    EXPECT_NEAR(f.points_px.front().y(), 80, 2.0);
+    EXPECT_NEAR(f.length_m * 1000, 160, 3.0);
+  }
+  // A smaller arena cuts through the fish: its frames are flagged, with the points kept.
+  o.arena_radius_px = 70;
+  koi::MidlineSet cut = koi::tracking::track(input, o);
+  ASSERT_EQ(cut.frames.size(), 6u);
+  EXPECT_EQ(cut.frames[0].flag, "fish touches the arena edge");
+  EXPECT_FALSE(cut.frames[0].points_px.empty());
+  o.arena_x_px = 5000;
+  EXPECT_THROW(koi::tracking::track(input, o), koi::tracking::TrackingError);  // outside the frame
+  fs::remove_all(dir);
+}
+
+// A fish that rests in one place for most of the clip, then darts forward (head first, to the
+// left, clear of where it rested) while the light dims by 30 % (a stimulus darkening the
+// arena): the median of the frames holds the resting fish, the static model's brightest
+// sample does not, and the dimmed frames are tracked as well.
+TEST(TrackingOutputs, StaticBackgroundKeepsAFishThatRestsAndLightThatDims) {
+  fs::path dir = temp_dir("rest");
+  const int frames = 10;
+  auto head_x = [](int i) { return i < 8 ? 220.0 : 20.0; };
+  const std::string input = write_frames(dir, frames, [&](cv::Mat& img, int i) {
+    cv::circle(img, {300, 190}, 6, cv::Scalar(90), cv::FILLED);  // a static speck
+    draw_fish(img, head_x(i), 80);
+    if (i >= 8) img.convertTo(img, CV_8U, 0.7);
+  });
+  koi::tracking::TrackOptions o = options_30fps();
+  o.background = koi::tracking::Background::median;
+  koi::MidlineSet median = koi::tracking::track(input, o);
+  ASSERT_EQ(median.frames.size(), 10u);
+  EXPECT_FALSE(median.frames[0].ok() && std::abs(median.frames[0].length_m * 1000 - 160) < 5)
+      << "the median background should have swallowed the resting fish";
+  o.background = koi::tracking::Background::static_camera;
+  koi::MidlineSet fixed = koi::tracking::track(input, o);
+  ASSERT_EQ(fixed.frames.size(), 10u);
+  for (const auto& f : fixed.frames) {
+    ASSERT_TRUE(f.ok()) << "frame " << f.frame << ": " << f.flag;
+    EXPECT_NEAR(f.points_px.front().x(), head_x(f.frame), 2.0) << "frame " << f.frame;
+    EXPECT_NEAR(f.points_px.front().y(), 80, 2.0);
+    EXPECT_NEAR(f.length_m * 1000, 160, 3.0);
+  }
+  fs::remove_all(dir);
+}
+
 TEST(TrackingOutputs, RegionOfInterestHidesADecoy) {
   fs::path dir = temp_dir("roi");
   std::string input = write_sequence(dir, true);
   koi::tracking::TrackOptions o;
   o.fps = 30;
   o.pixels_per_metre = 1000;
+  // The flat background keeps the static bar (the static one would remove it, see below).
+  o.background = koi::tracking::Background::flat;
   koi::MidlineSet without = koi::tracking::track(input, o);
   cv::Mat roi(240, 400, CV_8U, cv::Scalar(0));
   cv::rectangle(roi, {0, 0}, {399, 150}, cv::Scalar(255), cv::FILLED);

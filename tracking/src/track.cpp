@@ -117,6 +117,72 @@ double median_of(std::vector<double> v) {
   return v[v.size() / 2];
 }
 
+// Appends one MidlineFrame per observation: head first, scale and camera offsets applied,
+// lengths far from the clip's median flagged. Returns the number of flagged frames.
+int append_frames(std::vector<Observation>& obs, const std::vector<bool>& a_is_head,
+                  const std::map<int, cv::Point2d>& camera, double median_length, MidlineSet& out) {
+  const double ppm = out.pixels_per_metre;
+  int flagged = 0;
+  for (std::size_t i = 0; i < obs.size(); ++i) {
+    Observation& o = obs[i];
+    MidlineFrame mf;
+    mf.frame = static_cast<int>(i);
+    mf.time_s = static_cast<double>(i) / out.fps;
+    if (!o.points.empty() && !a_is_head[i]) {
+      std::reverse(o.points.begin(), o.points.end());
+      std::reverse(o.half_width_px.begin(), o.half_width_px.end());
+    }
+    if (o.ok() && median_length > 0 && std::abs(o.length_px / median_length - 1.0) > 0.3)
+      o.flag = "length far from the clip's median";
+    cv::Point2d cam(0, 0);
+    if (!camera.empty()) {
+      auto it = camera.find(mf.frame);
+      if (it == camera.end()) {
+        if (o.flag.empty()) o.flag = "no camera offset for this frame";
+      } else {
+        cam = it->second;
+      }
+    }
+    for (std::size_t p = 0; p < o.points.size(); ++p) {
+      // Pixel centres are integers, both here (OpenCV) and in the format (docs/formats.md).
+      double x = o.points[p].x, y = o.points[p].y;
+      mf.points_px.emplace_back(x, y);
+      mf.points_m.emplace_back(x / ppm + cam.x, -y / ppm + cam.y);
+    }
+    mf.half_width_px = o.half_width_px;
+    mf.length_m = o.length_px / ppm;
+    mf.quality = o.ok() ? std::clamp(o.quality, 0.0, 1.0) : std::min(o.quality, 0.5);
+    mf.flag = o.flag;
+    if (!mf.ok()) ++flagged;
+    out.frames.push_back(std::move(mf));
+  }
+  return flagged;
+}
+
+// What koi track records about how it tracked the clip (koi.midlines/1 "meta").
+nlohmann::json clip_meta(const TrackOptions& opt, const ClipModel& model, bool is_video, int flagged,
+                         double median_length, bool interrupted) {
+  nlohmann::json meta = {
+      {"generator", "koi track"},
+      {"input_kind", is_video ? "video" : "image sequence"},
+      {"frames_flagged", flagged},
+      {"polarity", model.dark_fish ? "dark fish on light background" : "light fish on dark background"},
+      {"background", background_name(model.background)},
+      {"threshold_contrast", model.threshold_contrast},
+      {"edge_fraction", opt.edge_fraction},
+      {"coarse_factor", model.coarse_factor},
+      {"median_length_px", median_length},
+      {"scale_source", opt.pixels_per_metre > 0 ? "pixels_per_metre" : "body_length"},
+      {"interrupted", interrupted}};
+  if (!model.background_choice.empty()) meta["background_choice"] = model.background_choice;
+  if (opt.body_length_m > 0) meta["body_length_m"] = opt.body_length_m;
+  if (!opt.camera_offsets_path.empty()) meta["camera_offsets"] = opt.camera_offsets_path;
+  if (!opt.roi_mask_path.empty()) meta["roi_mask"] = opt.roi_mask_path;
+  if (opt.arena_radius_px > 0)
+    meta["arena_px"] = {{"x", opt.arena_x_px}, {"y", opt.arena_y_px}, {"radius", opt.arena_radius_px}};
+  return meta;
+}
+
 }  // namespace
 
 MidlineSet track(const std::string& input, const TrackOptions& opt, const ProgressCallback& progress,
@@ -179,25 +245,44 @@ MidlineSet track(const std::string& input, const TrackOptions& opt, const Progre
     obs.push_back(std::move(o));
     if (progress) progress(static_cast<int>(obs.size()), total);
   };
+  // Background models learnt from frames spread over the clip need those frames before the
+  // first one is tracked: the frames are kept in memory up to kBufferBytes (one decoding
+  // pass), beyond that they are sampled in a second pass over the input.
+  constexpr std::size_t kBufferBytes = std::size_t{1} << 30;
+  const bool sampled = opt.background != Background::flat;
+  std::size_t pending_bytes = 0;
+  auto start = [&](const std::vector<cv::Mat>& samples) {
+    model = learn_clip_model(samples, opt);
+    tracker = std::make_unique<FrameTracker>(model, opt);
+    for (const Frame& p : pending) track_one(p);
+    pending.clear();
+  };
+  auto pending_samples = [&] {
+    std::vector<cv::Mat> samples;
+    int step = std::max<int>(1, static_cast<int>(pending.size()) / std::max(opt.median_samples, 1));
+    for (std::size_t i = 0; i < pending.size(); i += step)
+      if (!pending[i].gray.empty()) samples.push_back(pending[i].gray);
+    return samples;
+  };
   Frame f;
   while (next(f)) {
     if (stop && stop()) {
       interrupted = true;
       break;
     }
-    if (!tracker) {
-      pending.push_back(f);
-      if (f.gray.empty()) continue;
-      std::vector<cv::Mat> samples;
-      if (opt.background == Background::median) samples = sample_frames(input, opt.median_samples);
-      else samples.push_back(f.gray);
-      model = learn_clip_model(samples, opt);
-      tracker = std::make_unique<FrameTracker>(model, opt);
-      for (const Frame& p : pending) track_one(p);
-      pending.clear();
+    if (tracker) {
+      track_one(f);
       continue;
     }
-    track_one(f);
+    pending_bytes += f.gray.total();
+    pending.push_back(std::move(f));
+    f = Frame{};
+    if (!sampled && !pending.back().gray.empty()) start({pending.back().gray});
+    else if (sampled && pending_bytes > kBufferBytes) start(sample_frames(input, opt.median_samples));
+  }
+  if (!tracker && sampled) {
+    std::vector<cv::Mat> samples = pending_samples();
+    if (!samples.empty()) start(samples);
   }
   if (decode_error) std::rethrow_exception(decode_error);
   if (!tracker) {
@@ -225,58 +310,12 @@ MidlineSet track(const std::string& input, const TrackOptions& opt, const Progre
   std::vector<bool> a_is_head = choose_heads(obs, offsets_px);
 
   out.world_coordinates = !camera.empty();
-  int flagged = 0;
-  for (std::size_t i = 0; i < obs.size(); ++i) {
-    Observation& o = obs[i];
-    MidlineFrame mf;
-    mf.frame = static_cast<int>(i);
-    mf.time_s = static_cast<double>(i) / out.fps;
-    if (!o.points.empty() && !a_is_head[i]) {
-      std::reverse(o.points.begin(), o.points.end());
-      std::reverse(o.half_width_px.begin(), o.half_width_px.end());
-    }
-    if (o.ok() && median_length > 0 && std::abs(o.length_px / median_length - 1.0) > 0.3)
-      o.flag = "length far from the clip's median";
-    cv::Point2d cam(0, 0);
-    if (!camera.empty()) {
-      auto it = camera.find(mf.frame);
-      if (it == camera.end()) {
-        if (o.flag.empty()) o.flag = "no camera offset for this frame";
-      } else {
-        cam = it->second;
-      }
-    }
-    for (std::size_t p = 0; p < o.points.size(); ++p) {
-      // Pixel centres are integers, both here (OpenCV) and in the format (docs/formats.md).
-      double x = o.points[p].x, y = o.points[p].y;
-      mf.points_px.emplace_back(x, y);
-      mf.points_m.emplace_back(x / ppm + cam.x, -y / ppm + cam.y);
-    }
-    mf.half_width_px = o.half_width_px;
-    mf.length_m = o.length_px / ppm;
-    mf.quality = o.ok() ? std::clamp(o.quality, 0.0, 1.0) : std::min(o.quality, 0.5);
-    mf.flag = o.flag;
-    if (!mf.ok()) ++flagged;
-    out.frames.push_back(std::move(mf));
-  }
-  out.meta = {{"generator", "koi track"},
-              {"input_kind", src->is_video() ? "video" : "image sequence"},
-              {"frames_flagged", flagged},
-              {"polarity", model.dark_fish ? "dark fish on light background" : "light fish on dark background"},
-              {"background", opt.background == Background::median ? "median of sampled frames" : "flat (per frame)"},
-              {"threshold_contrast", model.threshold_contrast},
-              {"edge_fraction", opt.edge_fraction},
-              {"coarse_factor", model.coarse_factor},
-              {"median_length_px", median_length},
-              {"scale_source", opt.pixels_per_metre > 0 ? "pixels_per_metre" : "body_length"},
-              {"interrupted", interrupted}};
+  const int flagged = append_frames(obs, a_is_head, camera, median_length, out);
+  out.meta = clip_meta(opt, model, src->is_video(), flagged, median_length, interrupted);
   // The frames the container announced that the file ends before: all at the end of the clip.
   int missing = 0;
   for (auto it = out.frames.rbegin(); it != out.frames.rend() && it->flag == kMissingFrameError; ++it) ++missing;
   if (missing > 0) out.meta["truncated"] = {{"frames_announced", total}, {"frames_missing_at_end", missing}};
-  if (opt.body_length_m > 0) out.meta["body_length_m"] = opt.body_length_m;
-  if (!opt.camera_offsets_path.empty()) out.meta["camera_offsets"] = opt.camera_offsets_path;
-  if (!opt.roi_mask_path.empty()) out.meta["roi_mask"] = opt.roi_mask_path;
   return out;
 }
 
