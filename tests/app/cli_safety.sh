@@ -118,7 +118,7 @@ expect 0 "slow.json: parameters OK" -- "$koi" simulate slow.json -o s --check --
 out=$(timeout 20 "$koi" simulate slow.json -o slow_run --cells-per-length 16 2>&1); rc=$?
 echo "koi simulate slow.json -> rc $rc: $out"
 [ "$rc" -eq 1 ] || fail "the astronomically long run was not refused at once (rc $rc)"
-[ ! -e slow_run/checkpoint.json ] || fail "the refused run wrote a checkpoint"
+[ ! -e slow_run/checkpoint.bin ] || fail "the refused run wrote a checkpoint"
 expect 0 "case.json: parameters OK" -- "$koi" simulate case.json -o s --check
 
 # 8. A truncated video says so, on stderr and in the midlines.
@@ -140,7 +140,7 @@ wait "$pid"
 rc=$?
 echo "koi simulate, SIGINT -> rc $rc: $(cat int.log)"
 [ "$rc" -eq 130 ] || fail "Ctrl-C: exit status $rc, expected 130"
-[ -s int_run/checkpoint.json ] || fail "Ctrl-C: no checkpoint written"
+[ -s int_run/checkpoint.bin ] || fail "Ctrl-C: no checkpoint written"
 grep -q "interrupted; checkpoint in int_run" int.log || fail "Ctrl-C: no message"
 
 [ "$status" -eq 0 ] && echo "all safety probes passed"
