@@ -11,7 +11,7 @@ namespace koi::cli {
 
 void register_fit(CLI::App& app) {
   struct Args {
-    std::string input, output, manifest, width_profile, loss = "huber", mode = "auto";
+    std::string input, output, manifest, width_profile, loss = "huber", mode = "auto", bouts = "all";
     double X0 = -1.0, px_per_m = 0.0, units_per_m = 0.0;
     int threads = 0, points = 0;
     bool force = false;
@@ -73,6 +73,8 @@ void register_fit(CLI::App& app) {
   cmd->add_option("-j,--threads", a->threads, "Parallel fits in a batch (0 = all cores)")->capture_default_str()
       ->check(CLI::NonNegativeNumber);
   cmd->add_flag("--force", a->force, "Batch: redo bouts that already have a result");
+  cmd->add_option("--bouts", a->bouts, "Batch: fit every burst of a recording (all: burst k >= 1 is bout <name>~b<k>) "
+                  "or only the first (first)")->capture_default_str()->check(CLI::IsMember({"all", "first"}));
 
   cmd->callback([a] {
     if (a->X0 >= 0) a->fit.X0_L = a->X0;
@@ -122,6 +124,7 @@ void register_fit(CLI::App& app) {
     o.out_dir = a->output;
     o.threads = a->threads;
     o.force = a->force;
+    o.every_bout = a->bouts == "all";
     o.read = a->read;
     o.fit = a->fit;
     o.stop = &interrupted;
@@ -131,8 +134,9 @@ void register_fit(CLI::App& app) {
     };
     fit::BatchReport rep = fit::run_batch(jobs, o);
     progress.finish();
-    std::printf("%d bouts: %d fitted, %d failed, %d already done, %d not started -> %s/summary.csv\n", rep.total,
-                rep.fitted, rep.failed, rep.skipped, rep.not_started, a->output.c_str());
+    std::printf("%d recordings: %d fitted, %d failed, %d already done, %d not started; %d later bouts of the same "
+                "recordings -> %s/summary.csv\n",
+                rep.total, rep.fitted, rep.failed, rep.skipped, rep.not_started, rep.later_bouts, a->output.c_str());
     if (rep.not_started > 0) throw Interrupted("interrupted: re-run the same command to fit the remaining bouts");
   });
 }

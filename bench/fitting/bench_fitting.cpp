@@ -46,7 +46,10 @@ void BM_Batch200(benchmark::State& state) {
     std::string path = (std::filesystem::path(dir) / "in" / (name + ".csv")).string();
     std::filesystem::create_directories(std::filesystem::path(dir) / "in");
     write_midlines_csv(test::synth_midlines(bout(b % 2 ? "ht" : "mt", b + 1)), path);
-    jobs.push_back({name, path});
+    fit::BoutJob job;
+    job.bout = name;
+    job.input = path;
+    jobs.push_back(job);
   }
   for (auto _ : state) {
     fit::BatchOptions o;

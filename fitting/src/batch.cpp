@@ -20,6 +20,12 @@ using nlohmann::json;
 namespace {
 std::string fit_path(const BatchOptions& o, const BoutJob& j) { return (fs::path(o.out_dir) / (j.bout + ".fit.json")).string(); }
 std::string failed_path(const BatchOptions& o, const BoutJob& j) { return (fs::path(o.out_dir) / (j.bout + ".failed.json")).string(); }
+// Burst k >= 1 of a recording, as a bout of its own.
+BoutJob later_bout(const BoutJob& j, int k) {
+  BoutJob b = j;
+  b.bout = j.bout + "~b" + std::to_string(k);
+  return b;
+}
 
 // A file left by an earlier run counts as done only if it parses (atomic writes make a torn
 // file impossible, but a user may have edited one).
@@ -50,7 +56,10 @@ std::string summary_row(const BatchOptions& o, const BoutJob& job) {
   std::string row = csv_safe(job.bout) + ",";
   // Columns after mean_speed_L_per_s: status_reason, input, format, spectrum_T_s.
   auto tail = [&](const std::string& reason, const std::string& format, const std::string& spectrum) {
-    return "," + csv_safe(reason) + "," + csv_safe(job.input) + "," + csv_safe(format) + "," + spectrum;
+    // (A stream: "," + std::string trips GCC 12's false -Wrestrict, PR 105329.)
+    std::ostringstream out;
+    out << ',' << csv_safe(reason) << ',' << csv_safe(job.input) << ',' << csv_safe(format) << ',' << spectrum;
+    return out.str();
   };
   const std::string empty_values = ",,,,,,,,,,,,";  // mode .. mean_speed_L_per_s
   try {
@@ -146,7 +155,10 @@ std::vector<BoutJob> scan_folder(const std::string& dir) {
     if (name.ends_with(".fit.json") || name.ends_with(".failed.json") || name == "summary.csv" || name == "bouts.json" ||
         name == "koi.parts.json")
       continue;
-    jobs.push_back({e.path().stem().string(), e.path().string()});
+    BoutJob job;
+    job.bout = e.path().stem().string();
+    job.input = e.path().string();
+    jobs.push_back(job);
   }
   std::sort(jobs.begin(), jobs.end(), [](const BoutJob& a, const BoutJob& b) { return a.bout < b.bout; });
   for (std::size_t i = 1; i < jobs.size(); ++i)
@@ -167,7 +179,7 @@ BatchReport run_batch(const std::vector<BoutJob>& jobs, const BatchOptions& o) {
   BatchReport rep;
   rep.total = static_cast<int>(jobs.size());
   std::atomic<std::size_t> next{0};
-  std::atomic<int> fitted{0}, failed{0}, skipped{0}, not_started{0}, finished{0};
+  std::atomic<int> fitted{0}, failed{0}, skipped{0}, not_started{0}, finished{0}, later_bouts{0};
   std::mutex progress_mutex;
   auto worker = [&] {
     for (;;) {
@@ -191,7 +203,32 @@ BatchReport run_batch(const std::vector<BoutJob>& jobs, const BatchOptions& o) {
           if (!job.parts.empty()) read.parts = job.parts;
           if (!job.track.empty()) read.track = job.track;
           if (!job.mode.empty()) fit.mode = job.mode;
-          FitResult r = fit_file(job.input, read, fit);
+          Recording rec = read_recording(job.input, read);
+          // The later bursts first and the first bout's file last: that file marks the
+          // recording done for a re-run, so a kill mid-recording redoes all of it.
+          int bouts = 1;
+          if (o.every_bout && fit.bout == 0) {
+            try {
+              bouts = std::max(1, count_bouts(rec, fit));
+            } catch (const FitError&) {
+              bouts = 1;  // the first bout's fit reports why
+            }
+          }
+          for (int k = bouts - 1; k >= 1; --k) {
+            const BoutJob later = later_bout(job, k);
+            FitOptions fk = fit;
+            fk.bout = k;
+            try {
+              write_fit(fit_recording(rec, fk), fit_path(o, later));
+              fs::remove(failed_path(o, later), ec);
+            } catch (const FitError& e) {
+              json j = {{"bout", later.bout}, {"input", job.input}, {"status", "failed"}, {"reason", e.what()}};
+              write_file_atomic(failed_path(o, later), j.dump(1) + "\n");
+              fs::remove(fit_path(o, later), ec);
+            }
+            ++later_bouts;
+          }
+          FitResult r = fit_recording(rec, fit);
           write_fit(r, ok_path);
           fs::remove(bad_path, ec);
           ++fitted;
@@ -228,10 +265,19 @@ BatchReport run_batch(const std::vector<BoutJob>& jobs, const BatchOptions& o) {
   if (escaped) std::rethrow_exception(escaped);
   rep.fitted = fitted;
   rep.failed = failed;
+  rep.later_bouts = later_bouts;
   rep.skipped = skipped;
   rep.not_started = not_started;
   std::string csv = std::string(kSummaryHeader) + "\n";
-  for (const auto& job : jobs) csv += summary_row(o, job) + "\n";
+  for (const auto& job : jobs) {
+    csv += summary_row(o, job) + "\n";
+    // Its later bursts, as far as their results exist (a re-run without --force keeps them).
+    for (int k = 1;; ++k) {
+      const BoutJob later = later_bout(job, k);
+      if (!fs::exists(fit_path(o, later)) && !fs::exists(failed_path(o, later))) break;
+      csv += summary_row(o, later) + "\n";
+    }
+  }
   write_file_atomic((fs::path(o.out_dir) / "summary.csv").string(), csv);
   return rep;
 }

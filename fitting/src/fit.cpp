@@ -47,6 +47,44 @@ std::complex<double> sinusoid(const std::vector<double>& t, const std::vector<do
 
 }  // namespace
 
+namespace {
+
+// The recording in units of L, its whole-body kinematics, head frame and bouts: what both the
+// fit and the count of bouts start from.
+struct BoutData {
+  Midlines m;
+  BodyShape shape;
+  WholeBody body;
+  HeadFrame hf;
+  Segmentation seg;
+};
+
+BoutData bout_data(const Recording& rec, const FitOptions& opt) {
+  BoutData d;
+  d.m = normalize(rec, opt.length_m);
+  if (d.m.X_L.size() > 64) throw FitError(rec.source + ": more than 64 points per midline");
+  WholeBodyOptions bopt = opt.body;
+  if (bopt.recording_widths && !rec.half_width_units.empty() && bopt.shape.kind == BodyShape::Kind::naca) {
+    bopt.shape.kind = BodyShape::Kind::table;
+    bopt.shape.table_s_L = d.m.X_L;
+    for (double w : rec.half_width_units) bopt.shape.table_w_L.push_back(w / d.m.length_units);
+  }
+  d.shape = bopt.shape;
+  d.body = whole_body(d.m, bopt);
+  const double head_end = std::min(opt.X0_L.value_or(opt.X0_guess_L), 0.25);
+  d.hf = head_frame(d.m, std::max(head_end, 0.1));
+  d.seg = segment(d.m, d.hf, d.body);
+  return d;
+}
+
+}  // namespace
+
+int count_bouts(const Recording& rec, const FitOptions& opt) {
+  const BoutData d = bout_data(rec, opt);
+  const bool cruise = opt.mode == "cruise" || (opt.mode == "auto" && d.seg.mode == "cruise");
+  return cruise ? 1 : static_cast<int>(d.seg.bursts.size());
+}
+
 FitResult fit_recording(const Recording& rec, const FitOptions& opt) {
   FitResult res;
   res.source = rec.source;
@@ -55,21 +93,14 @@ FitResult fit_recording(const Recording& rec, const FitOptions& opt) {
   res.parts = rec.part_names;
   res.parts_source = rec.parts_source;
   res.track = rec.track;
-  Midlines m = normalize(rec, opt.length_m);
+  BoutData data = bout_data(rec, opt);
+  const Midlines& m = data.m;
+  const HeadFrame& hf = data.hf;
   res.length_m = m.length_m;
   res.length_units = m.length_units;
-  if (m.X_L.size() > 64) throw FitError(rec.source + ": more than 64 points per midline");
-  WholeBodyOptions bopt = opt.body;
-  if (bopt.recording_widths && !rec.half_width_units.empty() && bopt.shape.kind == BodyShape::Kind::naca) {
-    bopt.shape.kind = BodyShape::Kind::table;
-    bopt.shape.table_s_L = m.X_L;
-    for (double w : rec.half_width_units) bopt.shape.table_w_L.push_back(w / m.length_units);
-  }
-  res.shape = bopt.shape;
-  res.body = whole_body(m, bopt);
-  const double head_end = std::min(opt.X0_L.value_or(opt.X0_guess_L), 0.25);
-  HeadFrame hf = head_frame(m, std::max(head_end, 0.1));
-  res.segmentation = segment(m, hf, res.body);
+  res.shape = data.shape;
+  res.body = std::move(data.body);
+  res.segmentation = std::move(data.seg);
   const Segmentation& seg = res.segmentation;
   if (m.time_s.size() < 8) throw FitError(rec.source + ": too few frames to fit (" + std::to_string(m.time_s.size()) + ")");
   refuse_non_swimmer(rec.source, m, hf);

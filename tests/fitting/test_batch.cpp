@@ -115,3 +115,41 @@ TEST(FittingBatch, ManifestErrorsNameTheFile) {
 #endif
 
 }  // namespace
+
+namespace {
+// A train of HT bouts (burst 0.75 T, coast 1.25 T, three cycles) in one recording: a batch fits
+// every burst as its own bout, each at the true period.
+TEST(FittingBatch, EveryBurstOfATrainIsItsOwnBout) {
+  test::Synth s;
+  s.c = test::paper_case("ht");
+  s.start_T = -0.3;
+  s.end_T = 5.9;  // bursts start at 0, 2, 4 T
+  const std::string dir = test::temp_dir("train");
+  fs::create_directories(dir + "/in");
+  write_midlines_csv(test::synth_midlines(s), dir + "/in/train.csv");
+  fit::BatchOptions o;
+  o.out_dir = dir + "/out";
+  o.threads = 1;
+  auto rep = fit::run_batch(fit::scan_folder(dir + "/in"), o);
+  EXPECT_EQ(rep.fitted, 1);
+  EXPECT_EQ(rep.later_bouts, 2);
+  auto rows = lines(o.out_dir + "/summary.csv");
+  ASSERT_EQ(rows.size(), 4u);
+  const char* names[] = {"train", "train~b1", "train~b2"};
+  for (int k = 0; k < 3; ++k) {
+    std::stringstream ss(rows[k + 1]);
+    std::vector<std::string> cells;
+    for (std::string c; std::getline(ss, c, ',');) cells.push_back(c);
+    EXPECT_EQ(cells[0], names[k]);
+    EXPECT_EQ(cells[1], "ok") << rows[k + 1];
+    EXPECT_EQ(cells[2], "HT") << rows[k + 1];
+    EXPECT_NEAR(std::stod(cells[7]), s.c.kinematics.T_s, 0.01 * s.c.kinematics.T_s) << rows[k + 1];
+  }
+  // The first burst only, on request.
+  o.out_dir = dir + "/first";
+  o.every_bout = false;
+  EXPECT_EQ(fit::run_batch(fit::scan_folder(dir + "/in"), o).later_bouts, 0);
+  EXPECT_EQ(lines(o.out_dir + "/summary.csv").size(), 2u);
+  fs::remove_all(dir);
+}
+}  // namespace

@@ -205,6 +205,9 @@ struct FitResult {
 };
 
 FitResult fit_recording(const Recording& rec, const FitOptions& options = {});
+// How many bouts fit_recording can fit (FitOptions::bout 0 .. n-1): 1 when cruising, else the
+// bursts the segmentation finds (0 when none).
+int count_bouts(const Recording& rec, const FitOptions& options = {});
 FitResult fit_file(const std::string& path, const ReadOptions& read = {}, const FitOptions& fit = {});
 
 // koi.fit/1: the case the solver reads, with the "fit" object in Case::extra.
@@ -235,9 +238,13 @@ struct BatchOptions {
   FitOptions fit;
   const std::atomic<bool>* stop = nullptr;           // finish running fits, start no more
   std::function<void(int done, int total, const std::string& bout)> progress;
+  // Every burst of a recording, not just the first: burst k >= 1 is the bout "<bout>~b<k>" (a
+  // larva's train of bouts). Off: the first burst only (FitOptions::bout).
+  bool every_bout = true;
 };
 struct BatchReport {
-  int total = 0, fitted = 0, failed = 0, skipped = 0, not_started = 0;
+  int total = 0, fitted = 0, failed = 0, skipped = 0, not_started = 0;  // recordings (their first bout)
+  int later_bouts = 0;              // bouts after the first of a recording, fitted or failed
 };
 BatchReport run_batch(const std::vector<BoutJob>& jobs, const BatchOptions& options);
 
