@@ -69,6 +69,13 @@ void finish(Recording& rec) {
   for (const auto& f : rec.points)
     for (const auto& p : f) valid += std::isfinite(p.x()) && std::isfinite(p.y());
   if (valid == 0) throw FitError(rec.source + ": no valid midline points (all missing)");
+  // Positions beyond 1e9 of any unit (pixels, mm, m) are no camera's: refused here rather than
+  // handed to a fit that loses all precision in them.
+  for (std::size_t f = 0; f < rec.points.size(); ++f)
+    for (const auto& p : rec.points[f])
+      if (std::abs(p.x()) > 1e9 || std::abs(p.y()) > 1e9)
+        throw FitError(rec.source + ": frame " + std::to_string(rec.frame[f]) + " has a point at (" + std::to_string(p.x()) +
+                       ", " + std::to_string(p.y()) + "): beyond 1e9 " + rec.unit + ", not a position in a recording");
   for (std::size_t i = 1; i < rec.time_s.size(); ++i)
     if (!(rec.time_s[i] > rec.time_s[i - 1]))
       throw FitError(rec.source + ": frame times are not increasing at frame " + std::to_string(rec.frame[i]));

@@ -103,9 +103,11 @@ TEST_F(Formats, MalformedAndEmptyFilesGiveOneLineErrors) {
   write(dir + "/bad.json", "{\"format\": \"koi.midlines/1\", ");
   EXPECT_NE(error_of(dir + "/bad.json").find("bad.json"), std::string::npos) << error_of(dir + "/bad.json");
   EXPECT_NE(error_of(dir + "/none.csv").find("no such file"), std::string::npos);
+  write(dir + "/far.csv", "t,point,x_mm,y_mm\n0,1,0,0\n0,2,1e300,0\n0,3,2,0\n");
+  EXPECT_NE(error_of(dir + "/far.csv").find("beyond 1e9 mm"), std::string::npos) << error_of(dir + "/far.csv");
   write(dir + "/dlc.csv", "scorer,a,a,a\nbodyparts,p,p,p\ncoords,x,y,likelihood\n0,1,2,1\n");
   EXPECT_NE(error_of(dir + "/dlc.csv").find("fewer than 3 body parts"), std::string::npos);
-  for (const char* f : {"empty.csv", "header.csv", "cols.csv", "nan.csv", "bad.json", "none.csv", "dlc.csv"}) {
+  for (const char* f : {"empty.csv", "header.csv", "cols.csv", "nan.csv", "bad.json", "none.csv", "far.csv", "dlc.csv"}) {
     std::string e = error_of(dir + "/" + f);
     EXPECT_EQ(e.find('\n'), std::string::npos) << e;
     EXPECT_NE(e.find(f), std::string::npos) << "error names the file: " << e;
