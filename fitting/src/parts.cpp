@@ -45,7 +45,8 @@ Classified classify(const std::string& name) {
   const std::string k = key(name);
   // Paired or appendage parts: a side word or an L/R mark on a word ("left_eye", "eyeL",
   // "forelegR4", "r_fin"), or a structure that is not on the body axis.
-  static const std::regex paired("^(left|right|l|r)[_. -].*|^(left|right).*|.*[_. -](l|r|left|right)[0-9]*$|.*[a-z](L|R)[0-9]*$");
+  static const std::regex sided("^(left|right|l|r)[_. -].*|^(left|right).*|.*[_. -](l|r|left|right)[0-9]*$", std::regex::icase);
+  static const std::regex camel_sided(".*[a-z](L|R)[0-9]*$");  // eyeL, forelegR4: case matters
   static const std::regex appendage(".*(eye|ear|pec|pelvic|anal|dorsalfin|leg|wing|paw|antenn|whisker|hip|knee|elbow|"
                                     "shoulder|ankle|wrist|hyoid|gill|opercul|anus|barbel|centroid|center|centre).*");
   static const std::map<std::string, int> tips = {{"snout", 0}, {"snouttip", 0}, {"tipofsnout", 0}, {"nose", 1}, {"rostrum", 1},
@@ -59,7 +60,8 @@ Classified classify(const std::string& name) {
   static const std::regex trunk("^(neck|trunk|mid|midbody|peduncle|caudalpeduncle|tailbase|thorax|abdomen|back|dorsum|"
                                 "spine|body|waist|belly)$");
   if (std::regex_match(k, numbered) || std::regex_match(k, trunk)) return {Role::axis, 0};
-  if (std::regex_match(k, appendage) || std::regex_match(name, paired)) return {Role::off_axis, 0};
+  if (std::regex_match(k, appendage) || std::regex_match(name, sided) || std::regex_match(name, camel_sided))
+    return {Role::off_axis, 0};
   return {Role::unknown, 0};
 }
 
@@ -147,10 +149,12 @@ BodyChain body_chain(const std::string& path, const std::vector<std::string>& pa
   }
   // Legs, wings, ears and an insect's tagmata are no fish's: such a file is refused by name
   // before any geometry is asked to tell a walking animal from a swimming one.
-  static const std::regex legged(".*(leg|paw|knee|hip|elbow|wrist|ankle|wing|antenn|thorax|abdomen|ear|whisker|haltere).*");
+  static const std::regex legged(".*(leg|paw|knee|hip|elbow|wrist|ankle|wing|antenn|thorax|abdomen|whisker|haltere).*");
+  // An ear as a word of its own ("ear_l", "leftear"), not inside "rear" or "near".
+  static const std::regex ear("(^|[^a-z])ears?([^a-z]|$)|(left|right)ear|ear(left|right)", std::regex::icase);
   std::vector<std::string> animal;
   for (const auto& p : parts)
-    if (std::regex_match(key(p), legged) && key(p).find("gear") == std::string::npos) animal.push_back(p);
+    if (std::regex_match(key(p), legged) || std::regex_search(p, ear)) animal.push_back(p);
   if (!animal.empty())
     throw FitError(path + ": body parts of a legged or winged animal (" + joined(animal) +
                    "), not a fish: koi fits undulating swimmers (give --parts to fit the chosen parts anyway)");

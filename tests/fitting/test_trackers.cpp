@@ -100,6 +100,9 @@ TEST_F(BodyParts, UnclearChainsAreRefusedWithThePartsListed) {
   write_sleap(dir + "/two.csv", {{"snout", 0}, {"bp1", 2}, {"caudal_fin", 4}, {"fluke", 5}});
   e = error_of(dir + "/two.csv", o);
   EXPECT_NE(e.find("two tail ends"), std::string::npos) << e;
+  // "rear" holds no ear: a fish labelled with a rear fin is read (the fin left out).
+  write_sleap(dir + "/rear.csv", {{"snout", 0}, {"bp1", 2}, {"bp2", 3}, {"tail", 5}, {"rear_dorsal_fin", 4}});
+  EXPECT_EQ(error_of(dir + "/rear.csv", o), "");
   // A legged animal is no fish.
   write_sleap(dir + "/mouse.csv", {{"snout", 0}, {"left_ear", -1}, {"right_ear", -2}, {"tailbase", 5}});
   e = error_of(dir + "/mouse.csv", o);
@@ -279,10 +282,10 @@ TEST(TrackerFiles, FishFitAtTheirTailPeriodOrAreFlagged) {
     for (const auto& s : r.status_reasons) reasons += s + "; ";
     std::printf("%s: %s, T %.4f s, tail period %.4f s, A_max %.3f L, lambda %.3f L, %s\n", ff.file.c_str(), r.status.c_str(), T,
                 T_tail, r.find("A_max_L")->value, r.find("lambda_L")->value, reasons.c_str());
-    // Nothing wrong is labelled ok; a fit labelled ok is at the tail's period.
+    // A status is ok exactly when no reason speaks against it.
     EXPECT_EQ(r.status == "ok", r.status_reasons.empty()) << ff.file;
-    if (r.status == "ok") EXPECT_NEAR(T, T_tail, 0.15 * T_tail) << ff.file;
-    // These bouts all hold several beats: T within 15 % of the tail's period (measured 0-7 %).
+    // These bouts all hold several beats: T within 15 % of the tail's period (measured 0-7 %),
+    // ok or not.
     EXPECT_NEAR(T, T_tail, 0.15 * T_tail) << ff.file;
     if (ff.file.starts_with("zebrafish_flume")) {
       // Tail beats of the adult zebrafish at 0.16-0.19 s (issue 22, from the tail's spectrum).
