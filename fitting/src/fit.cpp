@@ -45,10 +45,6 @@ std::complex<double> sinusoid(const std::vector<double>& t, const std::vector<do
   return {c(2), c(1)};
 }
 
-}  // namespace
-
-namespace {
-
 // The recording in units of L, its whole-body kinematics, head frame and bouts: what both the
 // fit and the count of bouts start from.
 struct BoutData {
@@ -313,12 +309,18 @@ FitResult fit_recording(const Recording& rec, const FitOptions& opt) {
   res.iterations = static_cast<int>(sum.iterations.size());
   // A free parameter on its bound usually means a local minimum (e.g. a vanishing ramp): try the
   // runner-up start too and keep the lower cost.
+  // A fitted parameter other than α (whose bound 0 is a shape) on its lower or upper bound.
+  auto free_on_lower = [&](int i) {
+    return std::find(fixed.begin(), fixed.end(), i) == fixed.end() && i != kAlpha &&
+           std::abs(p[i] - bounds.lo[i]) < 1e-6 * (1 + std::abs(bounds.lo[i]));
+  };
+  auto free_on_upper = [&](int i) {
+    return std::find(fixed.begin(), fixed.end(), i) == fixed.end() && i != kAlpha &&
+           std::abs(p[i] - bounds.hi[i]) < 1e-6 * (1 + std::abs(bounds.hi[i]));
+  };
   auto on_bound = [&] {
     for (int i = 0; i < kNumParams; ++i)
-      if (std::find(fixed.begin(), fixed.end(), i) == fixed.end() && i != kAlpha &&
-          (std::abs(p[i] - bounds.lo[i]) < 1e-6 * (1 + std::abs(bounds.lo[i])) ||
-           std::abs(p[i] - bounds.hi[i]) < 1e-6 * (1 + std::abs(bounds.hi[i]))))
-        return true;
+      if (free_on_lower(i) || free_on_upper(i)) return true;
     return false;
   };
   std::sort(ranked.begin(), ranked.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
@@ -574,10 +576,7 @@ FitResult fit_recording(const Recording& rec, const FitOptions& opt) {
   // α = 0 (a1 rising from X0) and X0 = 0 (no rigid head: an eel, a larva) are shapes, not
   // the edge of what the data allow.
   for (int i = 0; i < kNumParams; ++i)
-    if (std::find(fixed.begin(), fixed.end(), i) == fixed.end() && i != kAlpha &&
-        ((i != kX0 && std::abs(p[i] - bounds.lo[i]) < 1e-6 * (1 + std::abs(bounds.lo[i]))) ||
-         std::abs(p[i] - bounds.hi[i]) < 1e-6 * (1 + std::abs(bounds.hi[i]))))
-      ev.at_bound.push_back(kParamNames[i]);
+    if ((i != kX0 && free_on_lower(i)) || free_on_upper(i)) ev.at_bound.push_back(kParamNames[i]);
   ev.noise_L = std::isfinite(sigma_data) ? sigma_data / scale : kNaN;
   ev.fit_sigma_L = res.sigma_L;
   // The tail's own period over the active frames, from periods of 2.5 frames up to the span (a
