@@ -351,7 +351,7 @@ Case point_case(const Spec& s, const std::vector<std::size_t>& idx, bool quick) 
 
 }  // namespace
 
-std::vector<Point> expand_points(const Spec& s, bool quick) {
+std::vector<Point> expand_points(const Spec& s, bool quick, bool check_cases) {
   std::vector<Point> out;
   std::vector<std::size_t> idx(s.parameters.size(), 0);
   while (true) {
@@ -367,7 +367,7 @@ std::vector<Point> expand_points(const Spec& s, bool quick) {
     p.c = point_case(s, idx, quick);
     p.c.name = p.name;
     try {
-      swimmer::check_case(p.c, s.path + " (point " + p.name + ")");
+      if (check_cases) swimmer::check_case(p.c, s.path + " (point " + p.name + ")");
     } catch (const std::runtime_error& e) {
       throw StudyError(e.what());
     }

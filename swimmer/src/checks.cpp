@@ -47,6 +47,48 @@ double physical_memory_bytes() {
 
 }  // namespace
 
+// The case itself, apart from any grid: what koi simulate, koi study and the ensemble members
+// check. Only kinematics/ is needed, so the study-spec fuzz target (tests/fuzz) links this file.
+void check_case(const Case& c, const std::string& path) {
+  const auto& k = c.kinematics;
+  auto bad = [&](const std::string& what) { throw std::runtime_error(path + ": " + what); };
+  if (!(c.length_m > 0)) bad("body length must be positive");
+  if (!(k.T_s > 0)) bad("undulation period T_s must be positive");
+  if (!(c.fluid.density_kg_m3 > 0)) bad("fluid density must be positive");
+  if (!(c.reynolds() > 0) || !std::isfinite(c.reynolds())) bad("Reynolds number must be positive and finite");
+  if (!(k.lambda_L > 0)) bad("wave length lambda_L must be positive");
+  if (!(k.A_max_L >= 0) || k.A_max_L > 0.5) bad("A_max_L must lie in [0, 0.5]");
+  if (!(k.burst_envelope.cycle_T() > 0)) bad("burst_T + coast_T must be positive");
+  // The outline must not fold over itself: it does where |curvature| · w reaches 1. The limit
+  // keeps a margin below that, which 65 instants of a cycle and 200 midline nodes could otherwise
+  // just miss between them.
+  constexpr double kFoldLimit = 0.95;
+  const double cyc = k.burst_envelope.cycle_T();
+  const DeformingBody body(k, c.body, 200);  // one body: its recoil-angle table grows with t
+  for (int q = 0; q <= 64; ++q) {
+    const double t = k.burst_envelope.onset_T + cyc * q / 64.0;
+    BodyState st;
+    try {
+      st = body.at(t);
+    } catch (const std::exception& e) {
+      bad(std::string("the body cannot make this deformation: ") + e.what());
+    }
+    const size_t n = st.tangent.size();
+    for (size_t i = 1; i + 1 < n; ++i) {
+      const Vec2 dt = st.tangent[i + 1] - st.tangent[i - 1];
+      const double kappa = dt.norm() / (st.s_L[i + 1] - st.s_L[i - 1]);
+      if (kappa * st.half_width_L[i] >= kFoldLimit) {
+        char m[240];
+        std::snprintf(m, sizeof m,
+                      "the body folds over itself at s = %.3f L, t/T = %.3f (curvature x half-width = %.2f, at or above "
+                      "the limit %.2f; the outline folds at 1); reduce A_max_L or increase lambda_L",
+                      st.s_L[i], t, kappa * st.half_width_L[i], kFoldLimit);
+        bad(m);
+      }
+    }
+  }
+}
+
 std::string RunEstimate::describe() const {
   char b[200];
   std::snprintf(b, sizeof b, "%ld x %ld cells, about %.3g time steps, %.3g GB, %s of one core", nx, ny, steps,

@@ -13,7 +13,7 @@ if(KOI_FUZZ_CXX)
     CMAKE_ARGS -DCMAKE_CXX_COMPILER=${KOI_FUZZ_CXX} -DCMAKE_BUILD_TYPE=RelWithDebInfo
     INSTALL_COMMAND ""
     BUILD_ALWAYS ON)
-  foreach(pair kinematics:case kinematics:midlines fitting:trackers fitting:pickle)
+  foreach(pair kinematics:case kinematics:midlines fitting:trackers fitting:pickle study:study)
     string(REPLACE ":" ";" parts ${pair})
     list(GET parts 0 module)
     list(GET parts 1 t)

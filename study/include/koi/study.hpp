@@ -91,7 +91,10 @@ struct Point {
 };
 // Every point, in the order of the parameters (the last varies fastest). quick: coarse grid and
 // few cycles (Spec::quick_*). Throws StudyError for a point whose case cannot exist.
-std::vector<Point> expand_points(const Spec& spec, bool quick);
+// check_cases = false skips swimmer::check_case on each point (it deforms the body over a cycle,
+// seconds under the sanitizers): only the study-spec fuzz target, which fuzzes the reader and the
+// expansion, not the case check (fuzzed through read_case and koi simulate's tests), passes it.
+std::vector<Point> expand_points(const Spec& spec, bool quick, bool check_cases = true);
 
 // How a point is run: `<koi> simulate points/<name>/case.json -o points/<name> --threads <n>`, the
 // same line for the local runner and the Snakefile.
