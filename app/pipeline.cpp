@@ -180,6 +180,9 @@ std::string run_pipeline(const RunOptions& o) {
   }
   if (!fs::exists(o.video)) throw Error(o.video + ": no such file or folder");
   const fs::path dir(o.out_dir);
+  // A killed run leaves the temporary file of the write it was in; every stage that is redone
+  // rewrites its outputs anyway, and the leftover would otherwise stay in the folder for good.
+  if (fs::is_directory(dir)) remove_orphaned_temp_files(dir.string(), true);
   fs::create_directories(dir / "tracking");
   fs::create_directories(dir / "bouts");
   json inputs = json::array();

@@ -327,10 +327,12 @@ std::string checked_file_name(const std::string& name, const std::string& source
   return name;
 }
 
-int remove_orphaned_temp_files(const std::string& dir) {
+int remove_orphaned_temp_files(const std::string& dir, bool below) {
   int removed = 0;
   std::error_code ec;
+  std::vector<fs::path> subfolders;
   for (const auto& e : fs::directory_iterator(dir, ec)) {
+    if (below && e.is_directory(ec) && !e.is_symlink(ec)) subfolders.push_back(e.path());
     const std::string name = e.path().filename().string();
     const auto at = name.rfind(".tmp.");
     if (at == std::string::npos || !e.is_regular_file(ec)) continue;
@@ -339,6 +341,7 @@ int remove_orphaned_temp_files(const std::string& dir) {
     // kill(pid, 0) fails with ESRCH when no such process exists: the writer was killed.
     if (::kill(static_cast<pid_t>(std::stol(pid)), 0) != 0 && errno == ESRCH && fs::remove(e.path(), ec)) ++removed;
   }
+  for (const fs::path& d : subfolders) removed += remove_orphaned_temp_files(d.string(), true);
   return removed;
 }
 

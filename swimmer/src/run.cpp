@@ -278,16 +278,17 @@ std::string SwimmingRun::kept() const {
   return "; last checkpoint kept in " + file("checkpoint.bin").string() + m;
 }
 
-// Temporary files of writes a kill interrupted (write_file_atomic's <name>.tmp.<pid>, the
-// solver's <name>.tmp), and the checkpoint.json older versions wrote next to checkpoint.bin.
+// Temporary files of writes a kill interrupted (write_file_atomic's <name>.tmp.<pid>, by the
+// project's one rule; the solver's <name>.tmp, which has no pid since only this run writes it),
+// and the checkpoint.json older versions wrote next to checkpoint.bin.
 void SwimmingRun::remove_leftovers() const {
   std::error_code ec;
   std::vector<fs::path> stale;
-  for (const fs::path& d : {fs::path(dir_), fs::path(dir_) / "snapshots"})
+  for (const fs::path& d : {fs::path(dir_), fs::path(dir_) / "snapshots"}) {
+    remove_orphaned_temp_files(d.string());
     for (const auto& e : fs::directory_iterator(d, ec))
-      if (const std::string n = e.path().filename().string();
-          n.find(".tmp.") != std::string::npos || n.ends_with(".tmp"))
-        stale.push_back(e.path());
+      if (e.path().filename().string().ends_with(".tmp")) stale.push_back(e.path());
+  }
   for (const auto& p : stale) fs::remove(p, ec);
   fs::remove(file("checkpoint.json"), ec);
 }

@@ -28,3 +28,11 @@ gtest_discover_tests(koi_closed_loop_tests TEST_PREFIX "app." DISCOVERY_TIMEOUT 
 add_test(NAME app.cli_safety
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_safety.sh $<TARGET_FILE:koi> ${CMAKE_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/cli_safety)
 set_tests_properties(app.cli_safety PROPERTIES TIMEOUT 180 ENVIRONMENT "OMP_WAIT_POLICY=passive")
+
+# koi run killed with SIGKILL at each stage and at random moments, then run again
+# (test_run_crash.cpp): the folder must equal an uninterrupted run's, byte for byte.
+add_executable(koi_run_crash_tests test_run_crash.cpp)
+target_link_libraries(koi_run_crash_tests PRIVATE nlohmann_json::nlohmann_json GTest::gtest_main)
+target_compile_definitions(koi_run_crash_tests PRIVATE KOI_BIN="$<TARGET_FILE:koi>" KOI_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+add_dependencies(koi_run_crash_tests koi)
+gtest_discover_tests(koi_run_crash_tests TEST_PREFIX "app." DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)

@@ -5,6 +5,8 @@
 #include <fstream>
 #include <limits>
 
+#include <unistd.h>
+
 #include "koi/formats.hpp"
 
 using namespace koi;
@@ -298,4 +300,26 @@ TEST(MidlineFormat, CsvRowsArePlacedByTheirPointColumn) {
       EXPECT_EQ(what.find('\n'), std::string::npos) << what;
     }
   }
+}
+
+// A kill between an atomic write's temp file and its rename leaves <name>.tmp.<pid>; the next run
+// removes those whose process is gone, keeps a live writer's, and with `below` looks in every
+// subfolder (koi run's stage folders). 999999999 is above Linux's largest pid (2^22), so no
+// process has it.
+TEST(AtomicWrites, OrphanedTempFilesAreRemovedAndLiveOnesKept) {
+  const fs::path dir = fs::temp_directory_path() / ("koi_orphans_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir / "bouts" / "b0");
+  const std::string dead = ".tmp.999999999", live = ".tmp." + std::to_string(::getpid());
+  for (const fs::path& p : {dir / ("fit.json" + dead), dir / ("fit.json" + live), dir / "bouts" / "b0" / ("sim.json" + dead),
+                            dir / "notes.tmp.txt"})
+    std::ofstream(p) << "x";
+  EXPECT_EQ(remove_orphaned_temp_files(dir.string()), 1);
+  EXPECT_FALSE(fs::exists(dir / ("fit.json" + dead)));
+  EXPECT_TRUE(fs::exists(dir / ("fit.json" + live)));
+  EXPECT_TRUE(fs::exists(dir / "notes.tmp.txt"));  // not a pid after .tmp.
+  EXPECT_TRUE(fs::exists(dir / "bouts" / "b0" / ("sim.json" + dead)));  // not below without `below`
+  EXPECT_EQ(remove_orphaned_temp_files(dir.string(), true), 1);
+  EXPECT_FALSE(fs::exists(dir / "bouts" / "b0" / ("sim.json" + dead)));
+  fs::remove_all(dir);
 }

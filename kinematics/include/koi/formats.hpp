@@ -103,9 +103,10 @@ std::string checked_file_name(const std::string& name, const std::string& source
 
 // Writes text to path atomically (temp file in the same folder, then rename).
 void write_file_atomic(const std::string& path, const std::string& content);
-// Removes from dir (not below it) the temporary files of atomic writes whose process is gone
-// (<name>.tmp.<pid>, left by a kill); a live writer's are kept. Returns how many it removed.
-int remove_orphaned_temp_files(const std::string& dir);
+// Removes from dir (and, with below, from every folder under it) the temporary files of atomic
+// writes whose process is gone (<name>.tmp.<pid>, left by a kill); a live writer's are kept.
+// Returns how many it removed.
+int remove_orphaned_temp_files(const std::string& dir, bool below = false);
 std::string read_file(const std::string& path);  // throws FormatError naming the file
 
 }  // namespace koi
