@@ -2,6 +2,7 @@
 // midline, the points are equally spaced in arc length, and the video is readable.
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -150,12 +151,54 @@ TEST(Render, VideoAndTruthAgreeInLengthAndCount) {
       double seg = (fr.points_m[i] - fr.points_m[i - 1]).norm();
       EXPECT_NEAR(seg, c.length_m / 20, 0.01 * c.length_m / 20) << "equal arc-length spacing";
       chord += seg;
-      // metres are pixels with the row axis flipped
-      EXPECT_NEAR(fr.points_m[i].y(), -fr.points_px[i].y() / o.pixels_per_metre, 1e-12);
     }
     EXPECT_NEAR(chord, c.length_m, 2e-3 * c.length_m);
   }
   fs::remove_all(dir);
+}
+
+// The truth in metres against the drawing (rather than against the renderer's own pixel
+// truth): at 4000 px/m the silhouette's area in pixels is the body's area in m² times 4000², the
+// body's area being 2 L² ∫₀¹ w(s) ds for any bending (the outline is offset along the midline's
+// normals; the curvature term of the area element is odd across the midline); and each interior
+// truth point, placed in the image with rows pointing down (x_px = x_m ppm, y_px = −y_m ppm),
+// lies well inside the drawn body. A wrong scale moves the area by its square; a row axis not
+// flipped puts the points off the fish.
+TEST(Render, TruthInMetresLiesOnTheDrawnBody) {
+  for (const char* name : {"mt", "ht"}) {
+    const Case c = load(name);
+    RenderOptions o;
+    o.caudal_fin = false;  // the fin widens the drawing beyond the body of the truth
+    FrameRenderer r(c, default_trajectory(o, 0.08, 0.12), o);
+    const int n = 4000;  // Simpson on w(s); its √s nose limits it to ≈ 1e-6 relative
+    double integral = 0;
+    for (int i = 0; i <= n; ++i)
+      integral += (i == 0 || i == n ? 1 : i % 2 ? 4 : 2) * c.body.half_width_L(double(i) / n) / (3.0 * n);
+    const double area_m2 = 2 * c.length_m * c.length_m * integral, ppm = o.pixels_per_metre;
+    for (int k = 0; k < 12; k += 3) {
+      MidlineFrame truth;
+      r.render(k, truth);
+      const cv::Mat& mask = r.last_mask();
+      // The anti-aliased coverage sums to the polygon's area, which the 400-node outline's chords
+      // make differ from the body's by ≈ 1e-4 (measured |gap| ≤ 1.2e-4 over these frames); the
+      // bar of 5e-4 catches a scale wrong by 0.025 %.
+      const double drawn_m2 = cv::sum(mask)[0] / 255.0 / (ppm * ppm);
+      std::printf("%s frame %d: drawn area / body area − 1 = %.2e\n", name, k, drawn_m2 / area_m2 - 1);
+      EXPECT_NEAR(drawn_m2, area_m2, 5e-4 * area_m2) << name << " frame " << k;
+      const int points = static_cast<int>(truth.points_m.size());
+      int checked = 0;
+      for (int i = 1; i + 1 < points; ++i) {
+        // The nearest pixel is within 0.71 px of the point and reaches 0.71 px further: it is
+        // wholly inside where the half-width exceeds 2 px (s ≤ 0.9 L on these bodies).
+        if (c.body.half_width_L(double(i) / (points - 1)) * c.length_m * ppm < 2.0) continue;
+        const cv::Point px(cvRound(truth.points_m[i].x() * ppm), cvRound(-truth.points_m[i].y() * ppm));
+        ASSERT_TRUE(px.inside(cv::Rect(0, 0, mask.cols, mask.rows))) << name << " frame " << k << " point " << i;
+        EXPECT_EQ(mask.at<unsigned char>(px), 255) << name << " frame " << k << " point " << i;
+        ++checked;
+      }
+      EXPECT_GE(checked, 15) << name;
+    }
+  }
 }
 
 TEST(Render, TrajectoryCsvErrorsNameTheFile) {

@@ -184,8 +184,15 @@ TEST(TrackingInputs, BodyLengthSetsTheScale) {
   koi::MidlineSet m = koi::tracking::track(path, o);
   // The drawn fish is 160 px long, so about 1000 px per metre.
   EXPECT_NEAR(m.pixels_per_metre, 1000.0, 20.0);
-  ASSERT_TRUE(m.frames[0].ok());
-  EXPECT_NEAR(m.frames[0].points_m[0].y(), -m.frames[0].points_px[0].y() / m.pixels_per_metre, 1e-12);
+  // The scale then puts the drawing where it is in metres: the snout, drawn at (100 + i, 120) px
+  // with the true 1000 px/m, is at (0.1 + 0.001 i, −0.12) m (rows point down, world y up). Within
+  // 1 px of tracking (1 mm) plus the scale's 2 % bar above at 0.12 m from the origin (2.4 mm);
+  // measured: 1.1 mm in x, 0.7 mm in y, with the scale 0.55 % high.
+  for (int i = 0; i < 6; ++i) {
+    ASSERT_TRUE(m.frames[i].ok()) << m.frames[i].flag;
+    EXPECT_NEAR(m.frames[i].points_m.front().x(), 0.1 + 0.001 * i, 0.0034) << "frame " << i;
+    EXPECT_NEAR(m.frames[i].points_m.front().y(), -0.12, 0.0034) << "frame " << i;
+  }
 }
 
 }  // namespace

@@ -83,11 +83,20 @@ TEST(TrackingOutputs, CsvOverlayAndCameraOffsets) {
   koi::MidlineSet m = koi::tracking::track(input, o);
   ASSERT_EQ(m.frames.size(), 6u);
   EXPECT_TRUE(m.world_coordinates);
+  // Against the drawing, not the tracker's own pixels: frame i shows the snout at
+  // (60 + 4 i, 80) px, 160 px of fish behind it, and the camera sits at (0.01 i, 0.5) m. At
+  // 1000 px/m with the image's rows pointing down, the snout is at (0.06 + 0.014 i, 0.42) m and
+  // the midline is 0.16 m long. Bars: the snout within 1 px (1 mm; measured 0.5 mm, the drawing's
+  // own rounding to whole pixels), the length within 1 % (measured +0.54 %: the chord sum of the
+  // tracked points against the drawn 160 px).
   for (int i = 0; i < 5; ++i) {
     ASSERT_TRUE(m.frames[i].ok()) << m.frames[i].flag;
     const auto& f = m.frames[i];
-    EXPECT_NEAR(f.points_m[0].x(), f.points_px[0].x() / 1000 + 0.01 * i, 1e-12);
-    EXPECT_NEAR(f.points_m[0].y(), -f.points_px[0].y() / 1000 + 0.5, 1e-12);
+    EXPECT_NEAR(f.points_m.front().x(), 0.06 + 0.014 * i, 0.001) << "frame " << i;
+    EXPECT_NEAR(f.points_m.front().y(), 0.42, 0.001) << "frame " << i;
+    double length_m = 0;
+    for (size_t k = 1; k < f.points_m.size(); ++k) length_m += (f.points_m[k] - f.points_m[k - 1]).norm();
+    EXPECT_NEAR(length_m, 0.16, 0.01 * 0.16) << "frame " << i;
   }
   EXPECT_EQ(m.frames[5].flag, "no camera offset for this frame");
 

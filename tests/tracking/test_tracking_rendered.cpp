@@ -20,6 +20,9 @@ namespace {
 
 struct Errors {
   double median_point_L = 0, median_tail_L = 0, max_tail_L = 0;
+  // The same comparison in metres (each module's own px → m: the renderer's truth and the
+  // tracker's output), and the tracked midline's length in metres against the case's length_m.
+  double median_point_m_L = 0, median_length_error_L = 0;
   int flips = 0, frames = 0, tracked = 0;
 };
 
@@ -58,7 +61,7 @@ Errors track_and_compare(const std::string& name, const koi::Case& c, const koi:
   Errors e;
   e.frames = static_cast<int>(m.frames.size());
   EXPECT_EQ(m.frames.size(), r.truth.frames.size());
-  std::vector<double> point_err, tail_err;
+  std::vector<double> point_err, tail_err, point_err_m, length_err;
   for (std::size_t k = 0; k < std::min(m.frames.size(), r.truth.frames.size()); ++k) {
     const auto& f = m.frames[k];
     const auto& t = r.truth.frames[k];
@@ -76,14 +79,23 @@ Errors track_and_compare(const std::string& name, const koi::Case& c, const koi:
     }
     for (std::size_t i = 0; i < n; ++i) point_err.push_back((f.points_px[i] - truth_px(i)).norm() / L_px);
     tail_err.push_back(point_err.back());
+    double length_m = 0;
+    for (std::size_t i = 0; i < f.points_m.size(); ++i) {
+      point_err_m.push_back((f.points_m[i] - t.points_m[i]).norm() / c.length_m);
+      if (i > 0) length_m += (f.points_m[i] - f.points_m[i - 1]).norm();
+    }
+    length_err.push_back(std::abs(length_m - c.length_m) / c.length_m);
   }
   if (point_err.empty()) return e;
   e.median_point_L = median(point_err);
   e.median_tail_L = median(tail_err);
   e.max_tail_L = *std::max_element(tail_err.begin(), tail_err.end());
-  std::printf("%-10s frames %d tracked %d flips %d  median point error %.3f %%L  tail tip median %.3f %%L max %.3f %%L\n",
-              name.c_str(), e.frames, e.tracked, e.flips, 100 * e.median_point_L, 100 * e.median_tail_L,
-              100 * e.max_tail_L);
+  e.median_point_m_L = median(point_err_m);
+  e.median_length_error_L = median(length_err);
+  std::printf("%-10s frames %d tracked %d flips %d  median point error %.3f %%L (in m: %.3f %%L)  tail tip median %.3f %%L "
+              "max %.3f %%L  length error median %.3f %%L\n",
+              name.c_str(), e.frames, e.tracked, e.flips, 100 * e.median_point_L, 100 * e.median_point_m_L,
+              100 * e.median_tail_L, 100 * e.max_tail_L, 100 * e.median_length_error_L);
   return e;
 }
 
@@ -93,6 +105,12 @@ void expect_accurate(const Errors& e) {
   EXPECT_LT(e.median_point_L, 0.005);   // issue 3: median midline error < 0.5 % of L
   EXPECT_LT(e.median_tail_L, 0.015);    // issue 3: tail-tip error < 1.5 % of L ...
   EXPECT_LT(e.max_tail_L, 0.015);       // ... and in every frame, not only typically
+  // In metres the same 0.5 % L bar: the two modules' conversions agree with each other, and a
+  // fish of 0.0556 m drawn at 4000 px/m is tracked as 0.0556 m long. The tracked length is a
+  // chord sum of 21 points, a little short of the arc where the body bends, and the ends are
+  // found to about the point error, so its bar is twice the point bar: 1 % L.
+  EXPECT_LT(e.median_point_m_L, 0.005);
+  EXPECT_LT(e.median_length_error_L, 0.01);
 }
 
 TEST(TrackingRendered, StraightCruise) {
