@@ -54,8 +54,19 @@ TEST(FittingTruth, RecoversHT) { expect_recovered("ht", 1.6); }
 }  // namespace
 
 namespace {
-// 20 noisy realizations (Gaussian, 1 % L per coordinate and point, as issue 4 asks): the true
-// value must lie inside the reported 95 % interval (±1.96 se) in 17..20 of the 20 cases.
+// 20 noisy realizations (Gaussian, 1 % L per coordinate and point, as issue 4 asks), and per
+// parameter the count of seeds whose reported interval holds the true value. If the standard
+// errors are right, the count inside ±1 se is Binomial(20, 0.683) and inside ±1.96 se
+// Binomial(20, 0.95); the bounds below are where a correct se lands outside with a stated
+// probability (false alarm), so a count outside them says the se is wrong, not unlucky:
+//  * ±1 se: 8 ≤ count ≤ 19. P(≤ 7) = 0.23 %, P(20) = 0.05 %, 0.27 % per parameter (at most
+//    2.2 % over the eight, by the union bound). It fails both ways, but twenty seeds see a too
+//    small se far better than a too large one: se half the truth covers 38 % (7.7 expected),
+//    twice the truth 95 % (20/20 only with probability 0.39 per parameter), three times 99.7 %.
+//  * ±1.96 se: count ≥ 17. P(≤ 16) = 1.6 % per parameter; it catches undercoverage in the tails,
+//    which a Gaussian 1 se check can miss when the estimates are heavy-tailed.
+// (Binomial tails from the exact sums; the seeds are fixed, so the test is deterministic and a
+// failure is reproducible.)
 // X0 is held at the paper's value (Fig. 2 caption: MT 0.4 L, HT 0.3 L), as the paper reports it
 // as a modelling choice: fitted together with the a1 shape coefficient from a half beat of
 // noisy data it is barely identifiable, the estimates become non-Gaussian, and a 95 % interval
@@ -69,7 +80,7 @@ namespace {
   const auto& k = s.c.kinematics;
   std::map<std::string, double> truth = {{"A_max_L", k.A_max_L}, {"lambda_L", k.lambda_L},
                                          {"T_s", k.T_s}, {"phi0_rad", k.phi0_rad}};
-  std::map<std::string, int> inside;
+  std::map<std::string, int> inside_1se, inside_95;
   std::string dir = test::temp_dir("coverage_" + name);
   for (unsigned seed = 1; seed <= 20; ++seed) {
     s.seed = seed;
@@ -81,14 +92,17 @@ namespace {
     for (const char* p : main_params) {
       const auto* par = r.find(p);
       double err = std::string(p) == "phi0_rad" ? wrap(par->value - truth[p]) : par->value - truth[p];
-      inside[p] += std::abs(err) <= 1.96 * par->se;
+      inside_1se[p] += std::abs(err) <= par->se;
+      inside_95[p] += std::abs(err) <= 1.96 * par->se;
     }
   }
   std::filesystem::remove_all(dir);
   for (const char* p : main_params) {
-    EXPECT_GE(inside[p], 17) << name << " " << p << ": " << inside[p] << "/20 inside the 95 % interval";
-    EXPECT_LE(inside[p], 20);
-    std::printf("%s %s coverage %d/20\n", name.c_str(), p, inside[p]);
+    EXPECT_GE(inside_1se[p], 8) << name << " " << p << ": " << inside_1se[p] << "/20 inside ±1 se (se too small)";
+    EXPECT_LE(inside_1se[p], 19) << name << " " << p << ": " << inside_1se[p] << "/20 inside ±1 se (se too large)";
+    EXPECT_GE(inside_95[p], 17) << name << " " << p << ": " << inside_95[p] << "/20 inside the 95 % interval";
+    std::printf("%s %s coverage: %d/20 inside 1 se, %d/20 inside 1.96 se\n", name.c_str(), p, inside_1se[p],
+                inside_95[p]);
   }
 }
 }  // namespace
