@@ -26,3 +26,11 @@ gtest_discover_tests(koi_swimmer_crash_tests TEST_PREFIX "swimmer." DISCOVERY_TI
   PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=passive")
 gtest_discover_tests(koi_swimmer_crash_heavy_tests TEST_PREFIX "swimmer.heavy." DISCOVERY_TIMEOUT 60
   PROPERTIES LABELS heavy TIMEOUT 1800 ENVIRONMENT "OMP_WAIT_POLICY=passive")
+
+# The self-propelled swimmer's U_a pinned at stated grids (carling 64/96/128, HT 96/128 cells/L)
+# and its convergence: minutes of one core, so label `heavy` (test_speed_regression.cpp).
+add_executable(koi_swimmer_speed_tests test_speed_regression.cpp)
+target_link_libraries(koi_swimmer_speed_tests PRIVATE koi_swimmer GTest::gtest_main nlohmann_json::nlohmann_json)
+target_compile_definitions(koi_swimmer_speed_tests PRIVATE KOI_CASES_DIR="${CMAKE_SOURCE_DIR}/data/cases")
+gtest_discover_tests(koi_swimmer_speed_tests TEST_PREFIX "swimmer.heavy." DISCOVERY_TIMEOUT 60
+  PROPERTIES LABELS heavy TIMEOUT 1800 ENVIRONMENT "OMP_WAIT_POLICY=passive")
