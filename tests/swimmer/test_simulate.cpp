@@ -428,7 +428,14 @@ TEST(SwimmerSimulate, InitialSpeedIsImposed) {
   std::stringstream ss(row);
   std::string cell;
   while (std::getline(ss, cell, ',')) v.push_back(std::stod(cell));
-  EXPECT_NEAR(v[5], 0.5, 0.05);   // speed_L_per_T after the first step
+  // speed_L_per_T after the first step (t = 0.0143 T): a rigid body coasting in still fluid can
+  // only lose speed, and it loses what the skin friction of the impulsive start takes. Stokes'
+  // first problem on both sides of a 2 L outline takes 4 ρ U L √(ν t/π) of momentum by then, 3.0 %
+  // of the body's and its axial added mass's (0.082 L² × 1.12, SwimmerAddedMass); the grid, whose
+  // first cell is 30 times that layer, takes more: measured 0.4721, 5.6 % down. The bar allows
+  // 8 %. Without the added mass accounted for, the fluid's share alone would leave ≈ 0.5 × 0.87.
+  EXPECT_LT(v[5], 0.5);
+  EXPECT_GT(v[5], 0.5 * (1 - 0.08));
   // The heading at t = 0 is the one asked for: the rigid body's world midline (frame 0 of
   // midlines.json) points along it, snout ahead of the tail.
   const MidlineSet m = read_midlines(dir + "/midlines.json");
