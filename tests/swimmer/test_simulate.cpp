@@ -393,11 +393,13 @@ TEST(SwimmerSimulate, WindowFollowsTheHeadingAndGuardsTheClearance) {
   o.snapshot_phases_T = {};
   const std::string dir = temp_dir("window");
   o.initial_heading_deg = 100.0;
-  std::atomic<bool> stop{false};
-  o.stop = &stop;
-  o.progress = [&](const SimulateOptions::Progress& p) { stop = p.t_T > 0.05; };
-  EXPECT_NO_THROW(simulate(c, "ht.json", o, dir));
-  o.stop = nullptr, o.progress = {};
+  // A few steps show the turned window starts (the guard checks after every step); a stop on
+  // the wall-clock progress callback could let the whole cycle run first.
+  o.stop_after_steps = 3;
+  SimulateResult turned;
+  EXPECT_NO_THROW(turned = simulate(c, "ht.json", o, dir));
+  EXPECT_EQ(turned.steps, 3);
+  o.stop_after_steps = 0;
   o.initial_heading_deg = 40.0;
   o.restart = true;
   const std::string m = error_of([&] { simulate(c, "ht.json", o, dir); });
