@@ -10,7 +10,8 @@ add_library(koi_solver
   src/sampling.cpp
   src/bodies.cpp
   src/output.cpp
-  src/validation.cpp)
+  src/validation.cpp
+  src/validation_references.cpp)
 target_include_directories(koi_solver PUBLIC include)
 target_link_libraries(koi_solver
   PUBLIC Eigen3::Eigen

@@ -1,5 +1,5 @@
-// The published benchmark cases. Reference values and where they come from are listed with each
-// case and in docs/validation.md. Lengths are in diameters, velocities in free-stream units
+// The published benchmark cases. The reference values and where they were read are in
+// validation_references.cpp (docs/validation.md, "Reference values"). Lengths are in diameters, velocities in free-stream units
 // (D = U = ρ = 1), so forces are already coefficients up to the factor ½ρU²D = ½.
 #include "koi/validation.hpp"
 
@@ -28,6 +28,22 @@ Quantity range(std::string key, double computed, double reference, double lo, do
   return {std::move(key), computed, reference, lo, hi, true};
 }
 Quantity reported(std::string key, double computed) { return {std::move(key), computed, 0, 0, 0, false}; }
+
+// Accepted: inside the spread of the published values of `key` (every source that gives one).
+Quantity within_spread(std::string key, double computed, const std::vector<PublishedReference>& refs) {
+  double lo = INFINITY, hi = -INFINITY;
+  for (const auto& ref : refs)
+    for (const auto& [k, v] : ref.values)
+      if (k == key) lo = std::min(lo, v), hi = std::max(hi, v);
+  if (lo > hi) throw std::logic_error("no published value of " + key);
+  return range(std::move(key), computed, 0.5 * (lo + hi), lo, hi);
+}
+
+double published_value(const PublishedReference& ref, const std::string& key) {
+  for (const auto& [k, v] : ref.values)
+    if (k == key) return v;
+  throw std::logic_error(ref.source + " gives no " + key);
+}
 
 // Steps sim to t_end, recording forces every step.
 void run_until(Simulation& sim, double t_end, ForceLog& log, const ValidationOptions& opt, const char* label) {
@@ -99,7 +115,8 @@ ValidationResult taylor_green(const ValidationOptions& opt) {
 // ---- cylinder in a uniform stream ----------------------------------------------------------
 
 struct SheddingStats {
-  double cd_mean = NAN, cd_surface_mean = NAN, cd_pressure_mean = NAN, cl_amplitude = NAN, st = NAN;
+  double cd_mean = NAN, cd_amplitude = NAN, cd_surface_mean = NAN, cd_pressure_mean = NAN, cl_amplitude = NAN,
+         st = NAN;
   int periods = 0;
 };
 
@@ -140,17 +157,19 @@ SheddingStats shedding_stats(const ForceLog& log, double t_from) {
     return acc / span;
   };
   s.cd_mean = mean(cd), s.cd_surface_mean = mean(cds), s.cd_pressure_mean = mean(cdp);
-  const auto [lo, hi] = std::minmax_element(cl.begin() + up_index.front(), cl.begin() + up_index.back());
-  s.cl_amplitude = 0.5 * (*hi - *lo);
+  // Half peak-to-peak, as the published tables give C_L ± and C_D ± (the drag oscillates at twice
+  // the shedding frequency; the same whole lift periods hold whole drag periods).
+  auto half_range = [&](const std::vector<double>& f) {
+    const auto [lo, hi] = std::minmax_element(f.begin() + up_index.front(), f.begin() + up_index.back());
+    return 0.5 * (*hi - *lo);
+  };
+  s.cl_amplitude = half_range(cl);
+  s.cd_amplitude = half_range(cd);
   return s;
 }
 
-struct Published {
-  double cd_lo, cd_hi, cl_lo, cl_hi, st_lo, st_hi;
-};
-
-ValidationResult cylinder(const ValidationOptions& opt, double re, const Published& pub, double t_end,
-                          double window) {
+ValidationResult cylinder(const ValidationOptions& opt, double re, const std::vector<PublishedReference>& pub,
+                          double t_end, double window) {
   ValidationResult r;
   r.resolution = opt.resolution > 0 ? opt.resolution : 32;
   const int n = r.resolution;
@@ -177,9 +196,12 @@ ValidationResult cylinder(const ValidationOptions& opt, double re, const Publish
   const SheddingStats s = shedding_stats(log, t_end - window);
   write_outputs(sim, log, opt, 5.0);
   r.resolution_note = grid_note(n, c) + ", domain 35D×20D, inflow 15D upstream";
-  r.quantities = {range("Cd_mean", s.cd_mean, 0.5 * (pub.cd_lo + pub.cd_hi), pub.cd_lo, pub.cd_hi),
-                  range("Cl_amplitude", s.cl_amplitude, 0.5 * (pub.cl_lo + pub.cl_hi), pub.cl_lo, pub.cl_hi),
-                  range("St", s.st, 0.5 * (pub.st_lo + pub.st_hi), pub.st_lo, pub.st_hi),
+  // C_D's fluctuation is reported beside its published values, not judged: only two sources give
+  // it at each Re, and a factor two apart at Re = 100.
+  r.quantities = {within_spread("Cd_mean", s.cd_mean, pub),
+                  within_spread("Cl_amplitude", s.cl_amplitude, pub),
+                  within_spread("St", s.st, pub),
+                  reported("Cd_amplitude", s.cd_amplitude),
                   reported("Cd_mean_surface", s.cd_surface_mean),
                   reported("Cd_mean_surface_pressure", s.cd_pressure_mean),
                   reported("periods_averaged", s.periods)};
@@ -311,12 +333,16 @@ ValidationResult oscillating(const ValidationOptions& opt) {
   for (Eigen::Index k = 0; k < A.rows(); ++k) A(k, 0) = rows_a[k][0], A(k, 1) = rows_a[k][1], b(k) = rows_b[k];
   const Eigen::Vector2d coef = A.colPivHouseholderQr().solve(b);
   r.resolution_note = grid_note(n, c) + ", domain 16D×16D, Re = 100, KC = 5, fit over the last 2 periods";
-  r.quantities = {range("Cd", coef(0), 2.09, 2.09 * 0.9, 2.09 * 1.1), range("Ci", coef(1), 1.45, 1.45 * 0.9, 1.45 * 1.1),
+  // Accepted within ±10 % of Dütsch et al.'s finest grid (their own coarser grids moved C_d by up
+  // to +3 % and C_i by -2 %).
+  const PublishedReference finest = published_references("oscillating-cylinder").front();
+  const double cd_ref = published_value(finest, "Cd"), ci_ref = published_value(finest, "Ci");
+  r.quantities = {range("Cd", coef(0), cd_ref, cd_ref * 0.9, cd_ref * 1.1),
+                  range("Ci", coef(1), ci_ref, ci_ref * 0.9, ci_ref * 1.1),
                   reported("max_gap_penalization_vs_surface_N_per_m", max_surface_gap)};
-  // C_d = 2.09 and C_i = 1.45 could not be checked against the paper in this session (no reachable
-  // copy or table reproduces them); docs/validation.md.
   r.reference_source = "Dütsch, Durst, Becker & Lienhart (1998) J. Fluid Mech. 360: Morison coefficients at "
-                       "Re = 100, KC = 5 (C_d = 2.09, C_i = 1.45, not verified against the paper); accepted within ±10 %";
+                       "Re = 100, KC = 5 on their finest grid (C_d = 2.09, C_i = 1.45, from a transcription of "
+                       "their Table 1); accepted within ±10 %";
   r.steps = sim.step_count();
   return r;
 }
@@ -339,28 +365,12 @@ ValidationResult run_validation(const std::string& name, const ValidationOptions
   if (name == "taylor-green") {
     r = taylor_green(opt);
   } else if (name == "cylinder-re100") {
-    // Published 2D values at Re = 100 (the primary papers could not be opened in this session;
-    // where each number was found is listed in docs/validation.md, "Reference values"):
-    //   Liu, Zheng & Sung 1998: C_D 1.350, C_L ±0.339, St 0.164;
-    //   Russell & Wang 2003: C_D 1.38, St 0.169, C_L ±0.322;
-    //   Calhoun 2002: St 0.175, C_L ±0.300, C_D 1.35;
-    //   Braza, Chassaing & Ha Minh 1986: St 0.160, C_L ±0.25, C_D quoted as 1.36, 1.364 and 1.386;
-    //   Kim, Kim & Choi 2001: C_D 1.33, C_L ±0.32, St 0.165; Park, Kwon & Choi 1998: C_D 1.33, St 0.165.
-    // (An earlier session had entered R&W C_L 0.300, Calhoun C_D 1.330 and C_L 0.298 from memory;
-    // no source found gives those.) Accepted: inside the spread, C_D 1.33–1.38, C_L 0.25–0.34,
-    // St 0.160–0.175 (the ends are Kim/Park and R&W, Braza and Liu, Braza and Calhoun).
-    r = cylinder(opt, 100.0, {1.33, 1.38, 0.25, 0.34, 0.160, 0.175}, 60.0, 30.0);
+    r = cylinder(opt, 100.0, published_references(name), 60.0, 30.0);
     r.reference_source = "spread of Liu et al. 1998, Russell & Wang 2003, Calhoun 2002, Braza et al. 1986, Kim et al. "
-                         "2001, Park et al. 1998 (docs/validation.md lists where each value was found)";
+                         "2001, Park et al. 1998, most read in secondary sources (see references)";
   } else if (name == "cylinder-re200") {
-    // NOT verified in this session (no reachable table gives them): C_D 1.17–1.40 (Braza 1.40,
-    // Liu 1.31, Calhoun 1.17, R&W 1.29), C_L ±0.50–0.75 (0.75, 0.69, 0.67, 0.50), St 0.19–0.202
-    // (0.20, 0.192, 0.202, 0.195), as entered by the first solver session from memory of Russell &
-    // Wang (2003) Table 3. Two third-party validation notes found give C_D 1.28–1.41 and St
-    // 0.19–0.20 at Re = 200 for the same papers, consistent with but narrower than this range.
-    r = cylinder(opt, 200.0, {1.17, 1.40, 0.50, 0.75, 0.190, 0.202}, 50.0, 25.0);
-    r.reference_source = "Braza et al. 1986, Liu et al. 1998, Calhoun 2002, Russell & Wang 2003 (range of their values; "
-                         "not verified against the papers, docs/validation.md)";
+    r = cylinder(opt, 200.0, published_references(name), 50.0, 25.0);
+    r.reference_source = "spread of Braza et al. 1986 and Liu et al. 1998, read in secondary sources (see references)";
   } else if (name == "impulsive-cylinder-re550") {
     r = impulsive(opt);
   } else if (name == "oscillating-cylinder") {
@@ -371,6 +381,7 @@ ValidationResult run_validation(const std::string& name, const ValidationOptions
     throw std::invalid_argument("unknown validation case '" + name + "' (known: " + known + ")");
   }
   r.case_name = name;
+  r.references = published_references(name);
   bool any = false, ok = true;
   for (const auto& q : r.quantities)
     if (q.checked) any = true, ok = ok && std::isfinite(q.computed) && q.computed >= q.accept_lo && q.computed <= q.accept_hi;
@@ -398,6 +409,13 @@ std::string to_json(const ValidationResult& r) {
   j["reference"] = reference;
   j["accepted_range"] = accepted;
   j["reference_source"] = r.reference_source;
+  nlohmann::ordered_json refs = nlohmann::ordered_json::array();
+  for (const auto& ref : r.references) {
+    nlohmann::ordered_json values = nlohmann::ordered_json::object();
+    for (const auto& [key, v] : ref.values) values[key] = v;
+    refs.push_back({{"source", ref.source}, {"found_in", ref.found_in}, {"values", values}});
+  }
+  j["references"] = refs;
   j["pass"] = r.pass;
   j["steps"] = r.steps;
   j["wall_s"] = r.wall_s;
@@ -419,6 +437,14 @@ std::string to_text(const ValidationResult& r) {
     out += line;
   }
   out += "  reference: " + r.reference_source + "\n";
+  for (const auto& ref : r.references) {
+    out += "    " + ref.source;
+    for (const auto& [key, v] : ref.values) {
+      std::snprintf(line, sizeof line, " %s %.4g", key.c_str(), v);
+      out += line;
+    }
+    out += ref.found_in.empty() ? "\n" : "\n      found in: " + ref.found_in + "\n";
+  }
   std::snprintf(line, sizeof line, "  %s after %ld steps, %.1f s\n", r.pass ? "PASS" : "FAIL", r.steps, r.wall_s);
   out += line;
   return out;

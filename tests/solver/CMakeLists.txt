@@ -6,13 +6,15 @@ add_executable(koi_solver_tests
   test_window.cpp
   test_outputs.cpp
   test_reference_data.cpp
+  test_validation_references.cpp
   test_impulsive.cpp
   test_poisson.cpp
   test_refined_poisson.cpp
   test_refined_taylor_green.cpp
   test_refined_window.cpp
   test_taylor_green_gci.cpp)
-target_link_libraries(koi_solver_tests PRIVATE koi_solver koi_uncertainty opencv_imgcodecs GTest::gtest_main)
+target_link_libraries(koi_solver_tests PRIVATE koi_solver koi_uncertainty opencv_imgcodecs nlohmann_json::nlohmann_json
+                      GTest::gtest_main)
 # test_poisson.cpp and test_refined_poisson.cpp check the solver's internal Poisson solve directly.
 target_include_directories(koi_solver_tests PRIVATE ${CMAKE_SOURCE_DIR}/solver/src)
 target_compile_definitions(koi_solver_tests PRIVATE KOI_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
