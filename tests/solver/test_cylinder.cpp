@@ -1,9 +1,9 @@
 // Flow past a fixed circular cylinder at Re = 100, coarse: 16 cells per diameter on the
 // validation window (35D × 20D, inflow 15D upstream), 60 convective times, statistics over the
-// whole shedding periods of the last 30. The published comparison (C_D 1.33–1.38, C_L ±0.25–0.34,
-// St 0.160–0.175; Liu et al. 1998, Russell & Wang 2003, Calhoun 2002, Braza et al. 1986, Kim et
-// al. 2001, Park et al. 1998, see docs/validation.md) is `koi validate cylinder-re100` at 32 cells
-// per diameter; this is the regression test of the same case at the coarse grid.
+// whole shedding periods of the last 30. The published comparison (C_D 1.33–1.38, C_L ±0.25–0.339,
+// St 0.160–0.175, the spread of solver/src/validation_references.cpp; docs/validation.md) is
+// `koi validate cylinder-re100` at 32 cells per diameter; this is the regression test of the same
+// case at the coarse grid.
 //
 // Accepted ranges, from the measured values on this window (docs/validation.md, 2026-12-13):
 //   16 cells/D: C_D 1.324, C_L 0.3046, St 0.1628;  32 cells/D: C_D 1.336, C_L 0.3229, St 0.1644.
