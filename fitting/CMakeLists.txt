@@ -13,6 +13,7 @@ add_library(koi_fitting
   src/spectrum.cpp
   src/output.cpp
   src/batch.cpp
-  src/status.cpp)
+  src/status.cpp
+  src/bout_kinematics.cpp)
 target_include_directories(koi_fitting PUBLIC include)
 target_link_libraries(koi_fitting PUBLIC koi_kinematics PRIVATE Ceres::ceres Threads::Threads PkgConfig::HDF5)
