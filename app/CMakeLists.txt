@@ -13,7 +13,7 @@ foreach(src IN LISTS KOI_CMD_SOURCES)
 endforeach()
 configure_file(commands.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/koi_commands.hpp @ONLY)
 
-add_executable(koi main.cpp cli_common.cpp pipeline.cpp ${KOI_CMD_SOURCES})
+add_executable(koi main.cpp cli_common.cpp pipeline.cpp video_folder.cpp ${KOI_CMD_SOURCES})
 target_include_directories(koi PRIVATE ${CMAKE_CURRENT_BINARY_DIR} ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(koi PRIVATE KOI_VERSION="${PROJECT_VERSION}" KOI_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 find_package(OpenSSL REQUIRED COMPONENTS Crypto)

@@ -1,8 +1,12 @@
-// koi run VIDEO -o DIR: track → segment → fit → simulate → report (docs/pipeline.md).
+// koi run VIDEO -o DIR: track → segment → fit → simulate → report (docs/pipeline.md); koi run
+// FOLDER -o DIR: the same on every video of a folder, with an index (video_folder.hpp).
+#include <filesystem>
+
 #include <CLI/CLI.hpp>
 
 #include "cli_common.hpp"
 #include "pipeline.hpp"
+#include "video_folder.hpp"
 
 namespace koi::cli {
 
@@ -11,11 +15,19 @@ void register_run(CLI::App& app) {
     RunOptions run;
     std::string polarity = "auto", background = "auto";
     std::vector<double> flow;
+    std::string manifest;
+    int jobs = 1;
   };
   auto a = std::make_shared<Args>();
-  auto* cmd = app.add_subcommand("run", "The whole pipeline: track, segment bouts, fit, simulate each bout, report");
-  cmd->add_option("video", a->run.video, "Video file or image folder/glob")->required();
-  cmd->add_option("-o,--output", a->run.out_dir, "Run folder: every stage's output is kept here")->required();
+  auto* cmd = app.add_subcommand("run",
+                                 "The whole pipeline: track, segment bouts, fit, simulate each bout, report.\n"
+                                 "  koi run VIDEO -o DIR     one video (or an image folder / glob) into the run folder DIR\n"
+                                 "  koi run FOLDER -o DIR    every video of FOLDER into DIR/<video name>/, then DIR/index.html\n"
+                                 "                           and DIR/index.csv; finished runs are skipped on a rerun");
+  cmd->add_option("video", a->run.video, "Video file, image folder/glob, or a folder of videos")->required();
+  cmd->add_option("-o,--output", a->run.out_dir, "Run folder: every stage's output is kept here (a folder of videos: one run folder per video)")->required();
+  cmd->add_option("--jobs", a->jobs, "A folder of videos: videos run at once (the cores split between them)")->capture_default_str()->check(CLI::Range(1, 256));
+  cmd->add_option("--manifest", a->manifest, "A folder of videos: per-video options, JSON (default FOLDER/koi.videos.json if present)")->check(CLI::ExistingFile);
   cmd->add_option("--fps", a->run.track.fps, "Frame rate in frames per second (overrides the container's)")->check(CLI::PositiveNumber);
   cmd->add_option("--pixels-per-metre", a->run.track.pixels_per_metre, "Image scale in pixels per metre")->check(CLI::PositiveNumber);
   cmd->add_option("--body-length", a->run.track.body_length_m, "Body length in metres (scale from the median tracked length)")->check(CLI::PositiveNumber);
@@ -32,7 +44,28 @@ void register_run(CLI::App& app) {
                   "Simulate each bout N more times with Eq. (1) drawn from its fit's covariance; the report shows the 95 % interval as \"± fit\" (16 is a usual N)")
       ->check(CLI::Range(2, 1000));
   cmd->add_flag("--force", a->run.force, "Redo every stage even if its inputs have not changed");
-  cmd->callback([a] {
+  cmd->callback([a, cmd] {
+    if (std::filesystem::is_directory(a->run.video) && is_video_folder(a->run.video)) {
+      VideoFolderOptions vo;
+      vo.folder = a->run.video;
+      vo.out_dir = a->run.out_dir;
+      vo.manifest = a->manifest;
+      vo.jobs = a->jobs;
+      vo.force = a->run.force;
+      vo.command_line = invocation;
+      // Every other flag given goes to each video's own koi run, as typed.
+      for (const CLI::Option* opt : cmd->get_options()) {
+        const std::string name = opt->get_name();
+        if (opt->count() == 0 || name.empty() || name == "video" || name == "--output" || name == "--jobs" ||
+            name == "--manifest" || name == "--help")
+          continue;
+        vo.flags.push_back({name, opt->get_items_expected() == 0 ? std::vector<std::string>{} : opt->results()});
+      }
+      run_video_folder(vo);
+      return;
+    }
+    if (a->jobs != 1 || !a->manifest.empty())
+      throw Error(a->run.video + ": --jobs and --manifest are for a folder of videos, and this is not one");
     if (a->polarity == "dark") a->run.track.polarity = tracking::Polarity::dark_on_light;
     if (a->polarity == "light") a->run.track.polarity = tracking::Polarity::light_on_dark;
     a->run.track.background = tracking::parse_background(a->background);

@@ -30,7 +30,9 @@ std::string json_text(const json& v) {
   return v.dump();
 }
 
-const char* kStyle = R"(
+}  // namespace
+
+const char* const kPageStyle = R"(
 body{font-family:"DejaVu Sans",Helvetica,Arial,sans-serif;margin:0 auto;max-width:1180px;padding:16px 24px;color:#1e1e1e;line-height:1.4}
 h1{font-size:1.6em;margin:.2em 0}h2{border-bottom:2px solid #0072b2;padding-bottom:3px;margin-top:1.6em}
 h3{margin-top:1.2em}table{border-collapse:collapse;margin:.6em 0;font-size:.92em}
@@ -42,6 +44,8 @@ figure.koi-figure img{display:block;max-width:100%;height:auto}figcaption{font-s
 .grid figure.koi-figure{flex:0 1 540px}
 code{background:#f3f3f3;padding:0 3px}.small{font-size:.85em;color:#555}
 )";
+
+namespace {
 
 void figure_html(std::ostringstream& h, const FigureOut& f, const std::string& link) {
   h << "<figure class=\"koi-figure\" id=\"fig-" << esc(f.stem) << "\"><img alt=\"" << esc(f.caption)
@@ -175,7 +179,7 @@ std::string html_page(const Run& run, const std::vector<BoutRow>& rows, const st
   char stamp[32];
   std::strftime(stamp, sizeof stamp, "%Y-%m-%d %H:%M UTC", std::gmtime(&now));
   h << "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\n<title>koi report: " << esc(run.dir)
-    << "</title>\n<style>" << kStyle << "</style></head>\n<body>\n";
+    << "</title>\n<style>" << kPageStyle << "</style></head>\n<body>\n";
   h << "<h1>koi validation report</h1>\n<p class=\"small\">Run folder <code>" << esc(run.dir) << "</code> · "
     << rows.size() << " bout" << (rows.size() == 1 ? "" : "s") << " · koi "
     << esc(run.run.contains("koi_version") ? json_text(run.run["koi_version"]) : "?") << " · written " << stamp

@@ -41,6 +41,7 @@ std::string html_page(const Run& run, const std::vector<BoutRow>& rows,
                       const std::vector<std::string>& missing, const std::string& figures_link);
 
 std::string fmt(double v, int precision = 3);  // "n/a" for NaN
+extern const char* const kPageStyle;  // the pages' inline CSS (run report and batch index)
 
 // A bout's discretization uncertainty from sim/verification.json (uncertainty_view.cpp).
 struct VerifiedQuantity {

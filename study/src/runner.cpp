@@ -43,7 +43,8 @@ std::string read_text(const fs::path& p) {
   return std::string(std::istreambuf_iterator<char>(in), {});
 }
 
-// The last line of what this attempt wrote to the log: koi's one-line error.
+}  // namespace
+
 std::string last_line(const fs::path& log, std::size_t from) {
   std::string text = read_text(log);
   text = from < text.size() ? text.substr(from) : "";
@@ -59,16 +60,6 @@ std::string last_line(const fs::path& log, std::size_t from) {
   return best;
 }
 
-struct Child {
-  int status = 0;
-  bool started = false;
-  std::string error;
-};
-
-// fork + exec with the child's output appended to log and the study folder as its working
-// folder. The child is killed (SIGKILL) when the thread that started it ends, so a killed
-// `koi study` leaves no point running on: a rerun resumes it from its checkpoint instead of
-// racing a live one for the same folder.
 Child run_child(const std::vector<std::string>& argv, const std::string& cwd, const std::string& log) {
   Child out;
   std::vector<char*> args;
@@ -107,8 +98,6 @@ std::string describe_exit(int status) {
   if (WIFSIGNALED(status)) return "killed by signal " + std::to_string(WTERMSIG(status));
   return "exit status " + std::to_string(WEXITSTATUS(status));
 }
-
-}  // namespace
 
 std::vector<Point> prepare_points(const Spec& spec, const std::string& dir, const RunSettings& settings) {
   std::vector<Point> points = expand_points(spec, settings.quick);

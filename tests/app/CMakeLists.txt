@@ -28,3 +28,9 @@ gtest_discover_tests(koi_closed_loop_tests TEST_PREFIX "app." DISCOVERY_TIMEOUT 
 add_test(NAME app.cli_safety
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_safety.sh $<TARGET_FILE:koi> ${CMAKE_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/cli_safety)
 set_tests_properties(app.cli_safety PROPERTIES TIMEOUT 180 ENVIRONMENT "OMP_WAIT_POLICY=passive")
+
+# koi run FOLDER -o DIR: two rendered clips and a corrupt file at 16 cells/L, the per-video
+# manifest, index.csv/index.html, the rerun that redoes nothing, an image folder still one run.
+add_test(NAME app.run_folder
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_run_folder.sh $<TARGET_FILE:koi> ${CMAKE_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/run_folder)
+set_tests_properties(app.run_folder PROPERTIES TIMEOUT 300 ENVIRONMENT "OMP_WAIT_POLICY=passive")

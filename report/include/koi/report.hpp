@@ -67,4 +67,23 @@ struct ReportSummary {
 
 ReportSummary build_report(const std::string& run_dir, const ReportOptions& options = {});
 
+// One video of a `koi run FOLDER -o DIR` batch (docs/pipeline.md, "A folder of videos").
+struct IndexEntry {
+  std::string video;    // its file name in FOLDER
+  std::string run_dir;  // its run folder, relative to DIR
+  std::string status;   // done, failed or not run
+  std::string reason;   // a failure's one-line error
+};
+struct IndexSummary {
+  std::string html_path, csv_path;
+  int videos = 0, done = 0, failed = 0, not_run = 0, rows = 0;
+};
+// DIR/index.csv (kIndexCsvHeader; one row per bout of a finished run, one per video otherwise)
+// and DIR/index.html (the same table, each run linked to its report.html), both atomically.
+// A finished run folder that cannot be read is listed with the reader's message.
+inline constexpr const char* kIndexCsvHeader =
+    "video,status,frames,frames_tracked,bout,fit_status,mode,T_s,U_a_tracked_L_per_T,U_a_predicted_L_per_T,"
+    "U_a_error_pct,turning_tracked_deg,turning_predicted_deg,run_folder,reason";
+IndexSummary build_index(const std::string& dir, const std::vector<IndexEntry>& entries, const std::string& command);
+
 }  // namespace koi::report

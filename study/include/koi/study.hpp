@@ -7,6 +7,7 @@
 #pragma once
 
 #include <atomic>
+#include <filesystem>
 #include <functional>
 #include <stdexcept>
 #include <string>
@@ -127,6 +128,21 @@ struct CollectSummary {
 // failure) and study.html, both written atomically. Points without a result are listed as
 // `missing`.
 CollectSummary collect(const Spec& spec, const std::string& dir, bool quick);
+
+// A child process of the koi program (run_child), for the local runner here and koi run FOLDER.
+struct Child {
+  int status = 0;  // waitpid's
+  bool started = false;
+  std::string error;  // why it could not be started
+};
+// fork + exec of argv (argv[0] a path) with its output appended to log and cwd as its working
+// folder. The child is killed (SIGKILL) when the thread that started it ends, so a killed parent
+// leaves no child running on: a rerun resumes its work from its checkpoint instead of racing a
+// live one for the same folder.
+Child run_child(const std::vector<std::string>& argv, const std::string& cwd, const std::string& log);
+// The last non-blank line written to log from byte `from` on: koi's one-line error.
+std::string last_line(const std::filesystem::path& log, std::size_t from);
+std::string describe_exit(int status);  // "exit status N" or "killed by signal N"
 
 // DIR/Snakefile: one rule per point calling koi simulate, and a final rule calling
 // `koi study SPEC -o DIR --collect` (docs/pipeline.md, "Studies on Snakemake and SLURM").
