@@ -7,6 +7,7 @@
 #include <cctype>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <map>
 #include <mutex>
 #include <set>
@@ -168,7 +169,8 @@ std::pair<std::string, std::string> run_one(const std::string& koi, const VideoF
   const fs::path run_dir = fs::path(o.out_dir) / v.name, log = run_dir / "koi.log";
   fs::create_directories(run_dir);
   fs::remove(run_dir / "failed.txt");
-  const std::size_t log_from = fs::exists(log) ? fs::file_size(log) : 0;
+  std::ofstream(log, std::ios::app) << "== koi run FOLDER: running " << v.file << " into " << v.name << "/\n";
+  const std::size_t log_from = fs::file_size(log);  // the reason is read from this attempt's output
   std::vector<std::string> argv = {koi, "run", fs::absolute(v.path).string(), "-o", fs::absolute(run_dir).string()};
   const std::vector<std::string> flags = video_flags(o, v);
   argv.insert(argv.end(), flags.begin(), flags.end());

@@ -73,6 +73,26 @@ newer=$(find "$out/ht" "$out/mt_clip" -newer "$dir/marker" | head -3)
 [ -z "$newer" ] || fail "the rerun rewrote $newer"
 cmp -s "$csv" "$dir/index1.csv" || fail "the rerun changed index.csv"
 
+# Killed (SIGKILL) while a simulation runs and run again: its running koi run children die with
+# it, and the rerun finishes to the same index as the uninterrupted run (the killed stage redone,
+# the simulation resumed from its checkpoint).
+killed="$dir/killed"
+"$koi" run "$dir/videos" -o "$killed" --fps 100 --pixels-per-metre 1000 --cells-per-length 16 --jobs 2 > "$dir/kill.log" 2>&1 &
+pid=$!
+for _ in $(seq 600); do
+  compgen -G "$killed/*/bouts/bout00/sim.started.json" > /dev/null && break
+  sleep 0.1
+done
+kill -9 "$pid" 2> /dev/null || true
+wait "$pid" 2> /dev/null || true
+sleep 0.5
+if pgrep -f -- "-o $killed/" > /dev/null; then fail "a koi run child outlived the killed batch"; fi
+[ ! -e "$killed/ht/report.html" ] || [ ! -e "$killed/mt_clip/report.html" ] || fail "the kill came after both runs had finished"
+set +e
+"$koi" run "$dir/videos" -o "$killed" --fps 100 --pixels-per-metre 1000 --cells-per-length 16 --jobs 2 > "$dir/kill2.log" 2>&1
+set -e
+cmp -s "$killed/index.csv" "$csv" || { diff "$killed/index.csv" "$csv" >&2 || true; fail "killed and rerun: index.csv differs from the uninterrupted run's"; }
+
 # Not a folder of videos: an image folder is tracked as one recording, as before.
 "$koi" render "$src/data/cases/ht.json" -o "$dir/frames" --speed $speed --width 320 --height 160 \
   --pixels-per-metre 2500 --noise 0.01 > /dev/null || fail "koi render to PNG frames"
