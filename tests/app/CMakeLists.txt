@@ -36,3 +36,9 @@ target_link_libraries(koi_run_crash_tests PRIVATE nlohmann_json::nlohmann_json G
 target_compile_definitions(koi_run_crash_tests PRIVATE KOI_BIN="$<TARGET_FILE:koi>" KOI_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 add_dependencies(koi_run_crash_tests koi)
 gtest_discover_tests(koi_run_crash_tests TEST_PREFIX "app." DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+
+# koi run FOLDER -o DIR: two rendered clips and a corrupt file at 16 cells/L, the per-video
+# manifest, index.csv/index.html, the rerun that redoes nothing, an image folder still one run.
+add_test(NAME app.run_folder
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_run_folder.sh $<TARGET_FILE:koi> ${CMAKE_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/run_folder)
+set_tests_properties(app.run_folder PROPERTIES TIMEOUT 300 ENVIRONMENT "OMP_WAIT_POLICY=passive")
