@@ -82,10 +82,11 @@ struct HeadCost {
   bool cruise;
   template <typename T>
   bool operator()(const T* p, T* r) const {
-    T tT = phase_time(p, f->t_s), a2 = burst_envelope(p, f->t_s, cruise);
+    const T tT = phase_time(p, f->t_s), a2 = burst_envelope(p, f->t_s, cruise);
+    const eq1::Parameters<T> m = eq1_parameters(p);
     for (std::size_t i = 0; i < f->X.size(); ++i) {
       T d, s;
-      lateral(p, T(f->X[i]), tT, a2, d, s);
+      lateral(m, T(f->X[i]), tT, a2, d, s);
       r[i] = d - T(f->d[i]);
     }
     return true;
@@ -116,10 +117,11 @@ class HeadCostFunction final : public ceres::CostFunction {
     if (jacobians == nullptr || jacobians[0] == nullptr) return HeadCost{f_, cruise_}(p, r);
     const double tT = phase_time(p, f_->t_s);
     const EnvelopeGradient e = burst_envelope_gradient(p, f_->t_s, cruise_);
+    const eq1::Parameters<double> m = eq1_parameters(p);
     double grad[kNumParams];
     const std::size_t nj = held_ ? free_.size() : static_cast<std::size_t>(kNumParams);
     for (std::size_t i = 0; i < f_->X.size(); ++i) {
-      r[i] = lateral_gradient(p, f_->X[i], tT, e, held_ ? grad : jacobians[0] + kNumParams * i) - f_->d[i];
+      r[i] = lateral_gradient(p, m, f_->X[i], tT, e, held_ ? grad : jacobians[0] + kNumParams * i) - f_->d[i];
       if (held_)
         for (std::size_t j = 0; j < nj; ++j) jacobians[0][nj * i + j] = grad[free_[j]];
     }

@@ -540,7 +540,7 @@ FitResult fit_recording(const Recording& rec, const FitOptions& opt) {
     // ramp_T = f burst / 2, its se by the delta method.
     double f = p[kRamp], b = p[kBurst];
     double var = 0.25 * (b * b * cov(kRamp, kRamp) + f * f * cov(kBurst, kBurst) + 2 * f * b * cov(kRamp, kBurst));
-    res.parameters.push_back({"ramp_T", 0.5 * f * b, std::isfinite(var) ? std::sqrt(std::max(0.0, var)) : kNaN, false});
+    res.parameters.push_back({"ramp_T", eq1::ramp_T_of_fraction(f, b), std::isfinite(var) ? std::sqrt(std::max(0.0, var)) : kNaN, false});
   }
   res.correlation.resize(free_idx.size(), free_idx.size());
   for (std::size_t a = 0; a < free_idx.size(); ++a)
@@ -553,7 +553,7 @@ FitResult fit_recording(const Recording& rec, const FitOptions& opt) {
   mod.T_s = p[kT];
   mod.phi0_rad = p[kPhi0];
   mod.X0_L = p[kX0];
-  a1_coefficients(p[kX0], p[kAlpha], mod.amplitude_envelope.coefficients.data());
+  mod.amplitude_envelope.coefficients = eq1::a1_coefficients_of_shape(p[kX0], p[kAlpha]);
   mod.bend.linear_L = p[kB1];
   mod.bend.quadratic_L = p[kB2];
   res.time_origin_s = p[kOnset];
@@ -564,7 +564,7 @@ FitResult fit_recording(const Recording& rec, const FitOptions& opt) {
     e.kind = BurstEnvelope::Kind::burst_and_coast;
     e.onset_T = 0.0;
     e.burst_T = p[kBurst];
-    e.ramp_T = 0.5 * p[kRamp] * p[kBurst];
+    e.ramp_T = eq1::ramp_T_of_fraction(p[kRamp], p[kBurst]);
     double next = opt.bout + 1 < static_cast<int>(seg.bursts.size()) ? seg.bursts[opt.bout + 1].start_s : win_b;
     e.coast_T = std::max(0.0, (next - p[kOnset]) / p[kT] - p[kBurst]);
     e.tail_beats = 0.5 * burst->half_beats;

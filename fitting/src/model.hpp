@@ -1,11 +1,14 @@
-// Eq. (1) and the inextensible head-frame midline, templated so that Ceres can differentiate
-// them (koi::UndulationModel is double-only). Must agree with kinematics/src/envelopes.cpp and
-// deforming_body.cpp; tests/fitting checks that it does.
+// Eq. (1) (koi/eq1.hpp, shared with the kinematics library) in the fit's parameter vector, and
+// the inextensible head-frame midline, templated so that Ceres can differentiate them. The
+// midline's quadrature differs from DeformingBody's (Simpson on the stations, not Gauss on a
+// fine grid); tests/fitting/test_model.cpp checks the two agree.
 #pragma once
 
 #include <algorithm>
 #include <cmath>
-#include <numbers>
+#include <iterator>
+
+#include "koi/eq1.hpp"
 
 namespace koi::fit::detail {
 
@@ -15,37 +18,13 @@ namespace koi::fit::detail {
 // are in units of L, would be biased low by the noise.
 enum P : int { kA = 0, kLambda, kT, kPhi0, kAlpha, kOnset, kBurst, kRamp, kB1, kB2, kX0, kScale, kNumParams };
 
-inline constexpr const char* kParamNames[kNumParams] = {
-    "A_max_L", "lambda_L", "T_s", "phi0_rad", "a1_shape", "onset_s",
-    "burst_T", "ramp_fraction", "bend_linear_L", "bend_quadratic_L", "X0_L", "length_scale"};
+inline constexpr const auto& kParamNames = eq1::kFitParameterNames;
+static_assert(std::size(kParamNames) == kNumParams);
 
-// a1 = (X − X0)(X − X0 + α) / ((1 − X0)(1 − X0 + α)): α = 0 is koi's "rising" envelope, α > 0
-// adds a linear part (d continuous at X0, slope not). Written as c0 + c1 X + c2 X² for the case.
-inline void a1_coefficients(double X0, double alpha, double c[3]) {
-  c[0] = X0 * X0 - alpha * X0;
-  c[1] = alpha - 2.0 * X0;
-  c[2] = 1.0;
-}
-
-// The kinematics library's C2 "smootherstep" ramp 0 -> 1 over [0, w].
+// Eq. (1) in the fit's parameters: a1 from (X0, α), the bend, the wave (koi/eq1.hpp maps them).
 template <typename T>
-T ramp(const T& x, const T& w) {
-  if (x <= T(0)) return T(0);
-  if (x >= w) return T(1);
-  T u = x / w;
-  return u * u * u * (T(10) + u * (T(-15) + T(6) * u));
-}
-
-// a2 at time t (s): a single burst starting at p[kOnset], or 1 when cruising.
-template <typename T>
-T burst_envelope(const T* p, double t_s, bool cruise) {
-  if (cruise) return T(1);
-  T in = (T(t_s) - p[kOnset]) / p[kT];
-  if (in < T(0) || in > p[kBurst]) return T(0);
-  // p[kRamp] is the ramp width as a fraction of half the burst: the two ramps never overlap,
-  // which keeps burst duration and ramp width separately identifiable.
-  T w = p[kRamp] * p[kBurst] * T(0.5);
-  return ramp(in, w) * ramp(p[kBurst] - in, w);
+eq1::Parameters<T> eq1_parameters(const T* p) {
+  return {p[kA], p[kLambda], p[kPhi0], p[kX0], eq1::a1_coefficients_of_shape(p[kX0], p[kAlpha]), p[kB1], p[kB2]};
 }
 
 // Phase time (t − onset)/T: the model's t/T.
@@ -54,26 +33,26 @@ T phase_time(const T* p, double t_s) {
   return (T(t_s) - p[kOnset]) / p[kT];
 }
 
-// d(X, t) and ∂d/∂X.
+// a2 at time t (s): a single burst starting at p[kOnset], or 1 when cruising.
 template <typename T>
-void lateral(const T* p, const T& X, const T& tT, const T& a2, T& d, T& slope) {
-  using std::cos;
-  using std::sin;
-  const T& X0 = p[kX0];
-  if (X <= X0) {
+T burst_envelope(const T* p, double t_s, bool cruise) {
+  if (cruise) return T(1);
+  return eq1::burst_a2(phase_time(p, t_s), p[kBurst], eq1::ramp_T_of_fraction(p[kRamp], p[kBurst]));
+}
+
+// d(X, t) and ∂d/∂X. X0 itself counts as head here (both zero), unlike in Eq. (1)'s X < X0: the
+// Simpson rule below takes the head's integrand 1 at the kink X0, and a station exactly at X0
+// (the snout of a fit with X0 = 0) must give the same, or such fits would move.
+template <typename T>
+void lateral(const eq1::Parameters<T>& m, const T& X, const T& tT, const T& a2, T& d, T& slope) {
+  if (X <= m.X0_L) {
     d = T(0);
     slope = T(0);
     return;
   }
-  T x = X - X0, one = T(1) - X0;
-  T norm = one * (one + p[kAlpha]);
-  T a1 = x * (x + p[kAlpha]) / norm;
-  T da1 = (T(2) * x + p[kAlpha]) / norm;
-  T k = T(2 * std::numbers::pi) / p[kLambda];
-  T phase = T(2 * std::numbers::pi) * (tT - X / p[kLambda]) + p[kPhi0];
-  T s = sin(phase), c = cos(phase);
-  d = p[kA] * a1 * a2 * s + p[kB1] * x + p[kB2] * x * x;
-  slope = p[kA] * a2 * (da1 * s - a1 * k * c) + p[kB1] + T(2) * p[kB2] * x;
+  const eq1::Terms<T> e = eq1::terms(m, X, tT, a2);
+  d = e.d;
+  slope = e.slope;
 }
 
 // Head-frame positions (x, y) = (−ξ(X), −d(X)) at increasing stations X[0..n), with
@@ -83,8 +62,9 @@ void lateral(const T* p, const T& X, const T& tT, const T& a2, T& d, T& slope) {
 template <typename T>
 void head_frame_points(const T* p, const double* X, int n, double t_s, bool cruise, T* x, T* y) {
   using std::sqrt;
-  T tT = phase_time(p, t_s);
-  T a2 = burst_envelope(p, t_s, cruise);
+  const T tT = phase_time(p, t_s);
+  const T a2 = burst_envelope(p, t_s, cruise);
+  const eq1::Parameters<T> m = eq1_parameters(p);
   const T& X0 = p[kX0];
   auto rate_of = [](const T& slope) {
     T q = T(1) - slope * slope;
@@ -94,13 +74,13 @@ void head_frame_points(const T* p, const double* X, int n, double t_s, bool crui
   };
   auto rate = [&](const T& at) {
     T d, s;
-    lateral(p, at, tT, a2, d, s);
+    lateral(m, at, tT, a2, d, s);
     return rate_of(s);
   };
   T xi(0), prev(0), f_prev(1);
   for (int i = 0; i < n; ++i) {
     T b(X[i]), d_b(0), f_b(1);
-    lateral(p, b, tT, a2, d_b, f_b);
+    lateral(m, b, tT, a2, d_b, f_b);
     f_b = rate_of(f_b);
     // Long gaps (missing stations) get more panels.
     int pieces = std::max(1, static_cast<int>(std::ceil((X[i] - (i ? X[i - 1] : 0.0)) / 0.051)));

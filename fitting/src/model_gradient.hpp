@@ -1,20 +1,19 @@
 // Closed-form parameter gradients of the templated model (model.hpp), for the fit's hand-made
-// Ceres cost functions (costs.hpp). Values are computed with the same expressions as the
-// model's double evaluation; tests/fitting/test_costs.cpp checks the gradients against Ceres'
-// automatic differentiation of model.hpp.
+// Ceres cost functions (costs.hpp). The values (a1, a2, the phase, d, ∂d/∂X) come from the same
+// pieces of koi/eq1.hpp that the model evaluates, so the residuals are the model's to the bit;
+// only the derivatives are written out here. tests/fitting/test_costs.cpp checks them against
+// Ceres' automatic differentiation of model.hpp.
 #pragma once
 
 #include <algorithm>
 #include <cmath>
-#include <numbers>
 
 #include "model.hpp"
 
 namespace koi::fit::detail {
 
 // a2 and its partial derivatives with respect to the phase time (t − onset)/T, burst_T and
-// ramp_fraction, for the analytic Jacobian of the head-frame offsets. a2 is computed exactly as
-// burst_envelope<double> computes it.
+// ramp_fraction, for the analytic Jacobian of the head-frame offsets.
 struct EnvelopeGradient {
   double a2 = 1.0, d_in = 0.0, d_burst = 0.0, d_ramp = 0.0;
 };
@@ -23,46 +22,36 @@ inline EnvelopeGradient burst_envelope_gradient(const double* p, double t_s, boo
   EnvelopeGradient g;
   if (cruise) return g;
   g.a2 = 0.0;
-  const double in = (t_s - p[kOnset]) / p[kT];
+  const double in = phase_time(p, t_s);
   if (in < 0.0 || in > p[kBurst]) return g;
-  const double w = p[kRamp] * p[kBurst] * 0.5;
-  // ramp(x, w) with ∂/∂x and ∂/∂w.
-  auto ramp_d = [w](double x, double& dx, double& dw) {
-    dx = dw = 0.0;
-    if (x <= 0.0) return 0.0;
-    if (x >= w) return 1.0;
-    const double u = x / w;
-    const double du = 30.0 * u * u * (1.0 - u) * (1.0 - u);
-    dx = du / w;
-    dw = -du * u / w;
-    return ramp(x, w);
-  };
-  double r1x, r1w, r2x, r2w;
-  const double r1 = ramp_d(in, r1x, r1w), r2 = ramp_d(p[kBurst] - in, r2x, r2w);
+  const double w = eq1::ramp_T_of_fraction(p[kRamp], p[kBurst]);
+  const double up = in, down = p[kBurst] - in;  // the two ramps' arguments
+  const double r1 = eq1::smootherstep(up, w), r2 = eq1::smootherstep(down, w);
+  const double r1x = eq1::smootherstep_rate(up, w), r2x = eq1::smootherstep_rate(down, w);
   g.a2 = r1 * r2;
   g.d_in = r1x * r2 - r1 * r2x;
-  const double d_w = r1w * r2 + r1 * r2w;
+  const double d_w = eq1::smootherstep_width_rate(up, w) * r2 + r1 * eq1::smootherstep_width_rate(down, w);
   g.d_burst = r1 * r2x + d_w * p[kRamp] * 0.5;
   g.d_ramp = d_w * p[kBurst] * 0.5;
   return g;
 }
 
 // d(X, t) as lateral<double> computes it, and its gradient grad[kNumParams] with respect to the
-// parameters; tT = phase_time(p, t), e = burst_envelope_gradient(p, t, cruise).
-inline double lateral_gradient(const double* p, double X, double tT, const EnvelopeGradient& e, double* grad) {
+// parameters; m = eq1_parameters(p), tT = phase_time(p, t), e = burst_envelope_gradient(p, t, cruise).
+inline double lateral_gradient(const double* p, const eq1::Parameters<double>& m, double X, double tT,
+                               const EnvelopeGradient& e, double* grad) {
   std::fill(grad, grad + kNumParams, 0.0);
   const double X0 = p[kX0];
   if (X <= X0) return 0.0;
+  const eq1::Terms<double> v = eq1::terms(m, X, tT, e.a2);
   const double x = X - X0, one = 1.0 - X0;
   const double norm = one * (one + p[kAlpha]);
-  const double a1 = x * (x + p[kAlpha]) / norm;
-  const double phase = 2 * std::numbers::pi * (tT - X / p[kLambda]) + p[kPhi0];
-  const double s = std::sin(phase), c = std::cos(phase);
-  const double d_phase = p[kA] * a1 * e.a2 * c;
-  const double d_tT = d_phase * (2 * std::numbers::pi) + p[kA] * a1 * s * e.d_in;
+  const double a1 = v.a1, s = v.sin_phase;
+  const double d_phase = p[kA] * a1 * e.a2 * v.cos_phase;
+  const double d_tT = d_phase * eq1::kTwoPi + p[kA] * a1 * s * e.d_in;
   const double d_a1 = p[kA] * e.a2 * s;
   grad[kA] = a1 * e.a2 * s;
-  grad[kLambda] = d_phase * (2 * std::numbers::pi) * X / (p[kLambda] * p[kLambda]);
+  grad[kLambda] = d_phase * eq1::kTwoPi * X / (p[kLambda] * p[kLambda]);
   grad[kT] = -d_tT * tT / p[kT];
   grad[kPhi0] = d_phase;
   grad[kAlpha] = d_a1 * (x - a1 * one) / norm;
@@ -72,7 +61,7 @@ inline double lateral_gradient(const double* p, double X, double tT, const Envel
   grad[kB1] = x;
   grad[kB2] = x * x;
   grad[kX0] = d_a1 * (a1 * (2.0 * one + p[kAlpha]) - (2.0 * x + p[kAlpha])) / norm - p[kB1] - 2.0 * p[kB2] * x;
-  return p[kA] * a1 * e.a2 * s + p[kB1] * x + p[kB2] * x * x;
+  return v.d;
 }
 
 // d, ∂d/∂X (slope) and ∂²d/∂X² at X, with the gradients of d and of the slope with respect to
@@ -82,32 +71,30 @@ struct LateralGradient {
   double gd[kNumParams], gs[kNumParams];
 };
 
-inline void lateral_full_gradient(const double* p, double X, double tT, const EnvelopeGradient& e, LateralGradient& o) {
-  constexpr double kTwoPi = 2 * std::numbers::pi;
+inline void lateral_full_gradient(const double* p, const eq1::Parameters<double>& m, double X, double tT,
+                                  const EnvelopeGradient& e, LateralGradient& o) {
   std::fill(o.gd, o.gd + kNumParams, 0.0);
   std::fill(o.gs, o.gs + kNumParams, 0.0);
   o.d = o.slope = o.slope_X = 0.0;
   const double X0 = p[kX0];
   if (X <= X0) return;
+  const eq1::Terms<double> v = eq1::terms(m, X, tT, e.a2);
   const double x = X - X0, one = 1.0 - X0, al = p[kAlpha], A = p[kA], a2 = e.a2, lam = p[kLambda];
   const double norm = one * (one + al);
-  const double a1 = x * (x + al) / norm;
-  const double da1 = (2.0 * x + al) / norm;
-  const double k = kTwoPi / lam;
-  const double phase = kTwoPi * (tT - X / lam) + p[kPhi0];
-  const double s = std::sin(phase), c = std::cos(phase);
+  const double a1 = v.a1, da1 = v.a1_X, s = v.sin_phase, c = v.cos_phase;
+  const double k = eq1::kTwoPi / lam;
   const double G = da1 * s - a1 * k * c;  // slope = A a2 G + b1 + 2 b2 x
-  o.d = A * a1 * a2 * s + p[kB1] * x + p[kB2] * x * x;
-  o.slope = A * a2 * G + p[kB1] + 2.0 * p[kB2] * x;
+  o.d = v.d;
+  o.slope = v.slope;
   o.slope_X = A * a2 * (2.0 / norm * s - 2.0 * k * c * da1 - k * k * a1 * s) + 2.0 * p[kB2];
   // Partials through the phase, the phase time (t − onset)/T (also a2's argument), a1 and a1'.
   const double ph_d = A * a1 * a2 * c, ph_s = A * a2 * (da1 * c + a1 * k * s);
-  const double tT_d = ph_d * kTwoPi + A * a1 * s * e.d_in, tT_s = ph_s * kTwoPi + A * G * e.d_in;
+  const double tT_d = ph_d * eq1::kTwoPi + A * a1 * s * e.d_in, tT_s = ph_s * eq1::kTwoPi + A * G * e.d_in;
   const double a1_d = A * a2 * s, a1_s = -A * a2 * k * c, da1_s = A * a2 * s;
   const double a1_al = (x - a1 * one) / norm, da1_al = (1.0 - da1 * one) / norm;
   const double a1_X0 = (a1 * (2.0 * one + al) - (2.0 * x + al)) / norm;
   const double da1_X0 = (da1 * (2.0 * one + al) - 2.0) / norm;
-  const double ph_lam = kTwoPi * X / (lam * lam);
+  const double ph_lam = eq1::kTwoPi * X / (lam * lam);
   o.gd[kA] = a1 * a2 * s;
   o.gs[kA] = a2 * G;
   o.gd[kLambda] = ph_d * ph_lam;
@@ -139,11 +126,12 @@ inline void head_frame_points_gradient(const double* p, const double* X, int n, 
                                        double* y, double* gx, double* gy) {
   const double tT = phase_time(p, t_s);
   const EnvelopeGradient env = burst_envelope_gradient(p, t_s, cruise);
+  const eq1::Parameters<double> m = eq1_parameters(p);
   const double X0 = p[kX0];
   LateralGradient L;
   // √(1 − slope²) as head_frame_points clamps it, its gradient and (when asked) ∂/∂X.
   auto rate = [&](double at, double* g, double* f_X) {
-    lateral_full_gradient(p, at, tT, env, L);
+    lateral_full_gradient(p, m, at, tT, env, L);
     double q = 1.0 - L.slope * L.slope;
     const bool clamped = q < 1e-4;
     if (clamped) q = 1e-4;

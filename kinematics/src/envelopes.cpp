@@ -1,49 +1,21 @@
-// Eq. (1) and its envelopes. The paper defers a1, a2, d0 to its ref. [10]; the choices made here
-// are documented in docs/kinematics.md.
+// Eq. (1) and its envelopes for koi::UndulationModel: the formulas are koi/eq1.hpp's (shared with
+// the fit); here the case's burst schedule. The paper defers a1, a2, d0 to its ref. [10]; the
+// choices made here are documented in docs/kinematics.md.
 #include <cmath>
-#include <numbers>
 
+#include "koi/eq1.hpp"
 #include "koi/kinematics.hpp"
 
 namespace koi {
 
-namespace {
-constexpr double kPi = std::numbers::pi;
-
-double normalization(const std::array<double, 3>& c) {
-  double n = c[0] + c[1] + c[2];
-  return n != 0.0 ? 1.0 / n : 1.0;
-}
-
-// Ramp 0 → 1 over [0, w], the C2 "smootherstep" 6u⁵ − 15u⁴ + 10u³: the deformation's
-// acceleration (and so the fluid force it induces) stays continuous at the ramp ends.
-double ramp_value(double x, double w) {
-  if (x <= 0) return 0;
-  if (x >= w) return 1;
-  double u = x / w;
-  return u * u * u * (10.0 + u * (-15.0 + 6.0 * u));
-}
-double ramp_derivative(double x, double w) {
-  if (x <= 0 || x >= w) return 0;
-  double u = x / w;
-  return 30.0 * u * u * (1.0 - u) * (1.0 - u) / w;
-}
-}  // namespace
-
 AmplitudeEnvelope AmplitudeEnvelope::rising_from(double X0) {
-  return AmplitudeEnvelope{{X0 * X0, -2.0 * X0, 1.0}};
+  return AmplitudeEnvelope{eq1::a1_coefficients_of_shape(X0, 0.0)};
 }
 AmplitudeEnvelope AmplitudeEnvelope::carangiform() { return AmplitudeEnvelope{{0.02, -0.08, 0.16}}; }
 AmplitudeEnvelope AmplitudeEnvelope::anguilliform() { return AmplitudeEnvelope{{0.03125, 1.0, 0.0}}; }
 
-double AmplitudeEnvelope::value(double X) const {
-  const auto& c = coefficients;
-  return (c[0] + c[1] * X + c[2] * X * X) * normalization(c);
-}
-double AmplitudeEnvelope::derivative(double X) const {
-  const auto& c = coefficients;
-  return (c[1] + 2.0 * c[2] * X) * normalization(c);
-}
+double AmplitudeEnvelope::value(double X) const { return eq1::a1_value(coefficients, X); }
+double AmplitudeEnvelope::derivative(double X) const { return eq1::a1_slope(coefficients, X); }
 
 // Position inside the current burst (units of T), or a negative value while coasting.
 static double time_in_burst(const BurstEnvelope& e, double t_T) {
@@ -56,66 +28,36 @@ static double time_in_burst(const BurstEnvelope& e, double t_T) {
   return in <= e.burst_T ? in : -1;
 }
 
+// A cruise's optional start-up is the rising ramp alone.
 double BurstEnvelope::value(double t_T) const {
-  if (kind == Kind::cruise) return startup_ramp_T > 0 ? ramp_value(t_T, startup_ramp_T) : 1.0;
-  double in = time_in_burst(*this, t_T);
-  if (in < 0) return 0.0;
-  if (ramp_T <= 0) return 1.0;
-  return ramp_value(in, ramp_T) * ramp_value(burst_T - in, ramp_T);
+  if (kind == Kind::cruise) return startup_ramp_T > 0 ? eq1::smootherstep(t_T, startup_ramp_T) : 1.0;
+  return eq1::burst_a2(time_in_burst(*this, t_T), burst_T, ramp_T);
 }
-
 double BurstEnvelope::derivative(double t_T) const {
-  if (kind == Kind::cruise) return startup_ramp_T > 0 ? ramp_derivative(t_T, startup_ramp_T) : 0.0;
-  double in = time_in_burst(*this, t_T);
-  if (in < 0 || ramp_T <= 0) return 0.0;
-  return ramp_derivative(in, ramp_T) * ramp_value(burst_T - in, ramp_T) -
-         ramp_value(in, ramp_T) * ramp_derivative(burst_T - in, ramp_T);
+  if (kind == Kind::cruise) return startup_ramp_T > 0 ? eq1::smootherstep_rate(t_T, startup_ramp_T) : 0.0;
+  return eq1::burst_a2_rate(time_in_burst(*this, t_T), burst_T, ramp_T);
 }
 
-double BendBias::value(double X, double X0) const {
-  double x = X - X0;
-  return x <= 0 ? 0.0 : linear_L * x + quadratic_L * x * x;
+double BendBias::value(double X, double X0) const { return eq1::d0_value(linear_L, quadratic_L, X0, X); }
+double BendBias::derivative(double X, double X0) const { return eq1::d0_slope(linear_L, quadratic_L, X0, X); }
+
+namespace {
+eq1::Parameters<double> eq1_parameters(const UndulationModel& k) {
+  return {k.A_max_L, k.lambda_L, k.phi0_rad, k.X0_L, k.amplitude_envelope.coefficients, k.bend.linear_L, k.bend.quadratic_L};
 }
-double BendBias::derivative(double X, double X0) const {
-  double x = X - X0;
-  return x <= 0 ? 0.0 : linear_L + 2.0 * quadratic_L * x;
-}
+}  // namespace
 
 double UndulationModel::lateral_offset_L(double X, double t_T) const {
-  if (X < X0_L) return 0.0;
-  double phase = 2.0 * kPi * (t_T - X / lambda_L) + phi0_rad;
-  return A_max_L * amplitude_envelope.value(X) * burst_envelope.value(t_T) * std::sin(phase) +
-         bend.value(X, X0_L);
+  return eq1::terms(eq1_parameters(*this), X, t_T, burst_envelope.value(t_T)).d;
 }
-
 double UndulationModel::slope(double X, double t_T) const {
-  if (X < X0_L) return 0.0;
-  double phase = 2.0 * kPi * (t_T - X / lambda_L) + phi0_rad;
-  double a2 = burst_envelope.value(t_T);
-  return A_max_L * a2 *
-             (amplitude_envelope.derivative(X) * std::sin(phase) -
-              amplitude_envelope.value(X) * 2.0 * kPi / lambda_L * std::cos(phase)) +
-         bend.derivative(X, X0_L);
+  return eq1::terms(eq1_parameters(*this), X, t_T, burst_envelope.value(t_T)).slope;
 }
-
 double UndulationModel::lateral_velocity(double X, double t_T) const {
-  if (X < X0_L) return 0.0;
-  double phase = 2.0 * kPi * (t_T - X / lambda_L) + phi0_rad;
-  double a1 = amplitude_envelope.value(X);
-  return A_max_L * a1 *
-         (burst_envelope.derivative(t_T) * std::sin(phase) +
-          burst_envelope.value(t_T) * 2.0 * kPi * std::cos(phase));
+  return eq1::rates(eq1_parameters(*this), X, t_T, burst_envelope.value(t_T), burst_envelope.derivative(t_T)).d_t;
 }
-
 double UndulationModel::slope_rate(double X, double t_T) const {
-  if (X < X0_L) return 0.0;
-  double phase = 2.0 * kPi * (t_T - X / lambda_L) + phi0_rad;
-  double a1 = amplitude_envelope.value(X), da1 = amplitude_envelope.derivative(X);
-  double a2 = burst_envelope.value(t_T), da2 = burst_envelope.derivative(t_T);
-  double k = 2.0 * kPi / lambda_L, w = 2.0 * kPi;
-  // ∂/∂t of A a2 (a1' sin − a1 k cos)
-  return A_max_L * (da2 * (da1 * std::sin(phase) - a1 * k * std::cos(phase)) +
-                    a2 * w * (da1 * std::cos(phase) + a1 * k * std::sin(phase)));
+  return eq1::rates(eq1_parameters(*this), X, t_T, burst_envelope.value(t_T), burst_envelope.derivative(t_T)).slope_t;
 }
 
 double BodyShape::half_width_L(double s) const {

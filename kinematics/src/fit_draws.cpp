@@ -1,5 +1,6 @@
 // Multivariate-normal draws of a fit's Eq. (1) parameters (koi/fit_draws.hpp).
 #include "koi/fit_draws.hpp"
+#include "koi/eq1.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -16,24 +17,13 @@ namespace {
 
 using nlohmann::json;
 
-// The names koi fit writes (fitting/src/model.hpp, kParamNames). length_scale is the body
-// length, which is not drawn; the others map onto the case below.
-const char* const kKnown[] = {"A_max_L", "lambda_L", "T_s", "phi0_rad", "a1_shape", "onset_s",
-                              "burst_T", "ramp_fraction", "bend_linear_L", "bend_quadratic_L", "X0_L", "length_scale"};
+// The names koi fit writes (koi/eq1.hpp). length_scale is the body length, which is not drawn;
+// the others map onto the case below.
+const auto& kKnown = eq1::kFitParameterNames;
 
 int index_of(const FitCovariance& cov, const char* name) {
   const auto it = std::find(cov.names.begin(), cov.names.end(), name);
   return it == cov.names.end() ? -1 : static_cast<int>(it - cov.names.begin());
-}
-
-// α of a1 ∝ (X − X0)(X − X0 + α) = X² + (α − 2X0) X + X0² − αX0, the fit's envelope; NaN when
-// the case's coefficients are not of that form (a carangiform envelope, say).
-double a1_shape_of(const AmplitudeEnvelope& a, double X0) {
-  const auto& c = a.coefficients;
-  if (c[2] == 0.0) return std::nan("");
-  const double alpha = c[1] / c[2] + 2.0 * X0;
-  const double c0 = X0 * X0 - alpha * X0;
-  return std::abs(c[0] / c[2] - c0) <= 1e-9 * (1.0 + std::abs(c0)) ? alpha : std::nan("");
 }
 
 // Standard normals from a Mersenne twister by Box–Muller: std::normal_distribution's sequence
@@ -105,7 +95,7 @@ FitCovariance fit_covariance(const Case& c, const std::string& source) {
     for (Eigen::Index j = 0; j < i; ++j)
       if (std::abs(m[i][j].get<double>() - m[j][i].get<double>()) > 1e-9) bad("fit.correlation.matrix is not symmetric");
   }
-  if (index_of(cov, "a1_shape") >= 0 && std::isnan(a1_shape_of(c.kinematics.amplitude_envelope, c.kinematics.X0_L)))
+  if (index_of(cov, "a1_shape") >= 0 && std::isnan(eq1::a1_shape_of(c.kinematics.amplitude_envelope.coefficients, c.kinematics.X0_L)))
     bad("kinematics.amplitude_envelope is not the fit's a1(X0, a1_shape), so a1_shape cannot be drawn");
   return cov;
 }
@@ -148,17 +138,14 @@ Case case_with_parameters(const Case& nominal, const FitCovariance& cov, const E
   k.X0_L = get("X0_L", k0.X0_L);
   k.bend.linear_L = get("bend_linear_L", k0.bend.linear_L);
   k.bend.quadratic_L = get("bend_quadratic_L", k0.bend.quadratic_L);
-  const double alpha0 = a1_shape_of(k0.amplitude_envelope, k0.X0_L);
-  if (std::isfinite(alpha0)) {
-    // The fit's envelope (fitting/src/model.hpp, a1_coefficients): follows X0 and α.
-    const double a = get("a1_shape", alpha0), X0 = k.X0_L;
-    k.amplitude_envelope.coefficients = {X0 * X0 - a * X0, a - 2.0 * X0, 1.0};
-  }
+  const double alpha0 = eq1::a1_shape_of(k0.amplitude_envelope.coefficients, k0.X0_L);
+  // The fit's envelope follows X0 and α.
+  if (std::isfinite(alpha0)) k.amplitude_envelope.coefficients = eq1::a1_coefficients_of_shape(k.X0_L, get("a1_shape", alpha0));
   BurstEnvelope& e = k.burst_envelope;
   const BurstEnvelope& e0 = k0.burst_envelope;
   if (e.kind == BurstEnvelope::Kind::burst_and_coast) {
     e.burst_T = get("burst_T", e0.burst_T);
-    e.ramp_T = 0.5 * get("ramp_fraction", 2.0 * e0.ramp_T / e0.burst_T) * e.burst_T;
+    e.ramp_T = eq1::ramp_T_of_fraction(get("ramp_fraction", eq1::ramp_fraction_of(e0.ramp_T, e0.burst_T)), e.burst_T);
     const double onset_shift_s = get("onset_s", 0.0) - (index_of(cov, "onset_s") < 0 ? 0.0 : cov.value(index_of(cov, "onset_s")));
     const double cycle_s = e0.cycle_T() * k0.T_s - onset_shift_s;
     e.coast_T = std::max(0.0, cycle_s / k.T_s - e.burst_T);
