@@ -10,6 +10,7 @@ add_library(koi_fitting
   src/geometry.cpp
   src/segmentation.cpp
   src/fit.cpp
+  src/fit_solve.cpp
   src/spectrum.cpp
   src/output.cpp
   src/batch.cpp
