@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 
 #include <Eigen/Dense>
 #include <cstdio>
@@ -29,15 +30,16 @@ double percentile(std::vector<double> v, double q) {
   std::nth_element(v.begin(), v.begin() + k, v.end());
   return v[k];
 }
-}  // namespace
 
-Segmentation segment(const Midlines& m, const HeadFrame& hf, const WholeBody& body) {
-  Segmentation seg;
+// Consecutive frames above the activity threshold with the tail moving one way.
+struct Run { std::size_t a, b; double sign; };
+
+// Tail signal: offset of the stations behind 0.85 L from the whole midline's axis (a line fit
+// through every point), per frame (NaN where the frame shows too little). The head frame would do
+// in principle, but its direction rests on a few head points, and their noise is amplified along
+// the body onto the tail.
+std::vector<double> tail_offsets(const Midlines& m) {
   const std::size_t frames = m.time_s.size(), n = m.X_L.size();
-  // Tail signal: offset of the stations behind 0.85 L from the whole midline's axis (a line fit
-  // through every point). The head frame would do in principle, but its direction rests on a few
-  // head points, and their noise is amplified along the body onto the tail.
-  (void)hf;
   std::vector<double> tail(frames, kNaN);
   for (std::size_t f = 0; f < frames; ++f) {
     const auto& p = m.points_L[f];
@@ -67,6 +69,57 @@ Segmentation segment(const Midlines& m, const HeadFrame& hf, const WholeBody& bo
       if (m.X_L[i] >= 0.85 && std::isfinite(p[i].x())) sum += -(p[i] - mean).dot(left), ++kt;
     if (kt > 0) tail[f] = sum / kt;
   }
+  return tail;
+}
+
+// One group of bridged runs as a burst: its start and end, half beats and complete strokes;
+// nothing when it is a blip (too short for a stroke, or too weak next to the strongest activity).
+std::optional<Burst> burst_of(const std::vector<Run>& g, const std::vector<double>& tail, double baseline,
+                              const std::vector<double>& activity, double threshold, double period,
+                              const Midlines& m) {
+  const std::size_t frames = m.time_s.size();
+  Burst b;
+  b.start_s = m.time_s[g.front().a];
+  b.end_s = m.time_s[g.back().b];
+  // Blips: too short for a stroke, or too weak next to the strongest activity.
+  double top = 0.0;
+  for (std::size_t f = g.front().a; f <= g.back().b; ++f) top = std::max(top, activity[f]);
+  if (g.size() == 1 && (g.front().b - g.front().a < 2 || top < 2 * threshold)) return std::nullopt;
+  if (std::isfinite(period) && b.end_s - b.start_s < 0.1 * period) return std::nullopt;
+  // Half beats: tail reversals whose excursion is at least half the burst's largest, so that
+  // the small overshoot as a ramped-down burst ends does not count as a beat.
+  std::vector<double> extremes;
+  for (std::size_t i = 0; i + 1 < g.size(); ++i)
+    if (g[i].sign != g[i + 1].sign) {
+      double e = 0.0;
+      for (std::size_t f = g[i].b; f <= g[i + 1].a; ++f)
+        if (std::isfinite(tail[f]) && std::abs(tail[f] - baseline) > std::abs(e)) e = tail[f] - baseline;
+      extremes.push_back(e);
+    }
+  double largest = 0.0;
+  for (double e : extremes) largest = std::max(largest, std::abs(e));
+  int reversals = 0;
+  for (double e : extremes) reversals += std::abs(e) >= 0.5 * largest;
+  // A stroke out and back is one half beat (one tail extremum); each further reversal adds one.
+  b.half_beats = std::max(1, reversals);
+  // A stroke is seen whole when it starts and ends at a reversal or at rest inside the data.
+  for (std::size_t i = 0; i < g.size(); ++i) {
+    bool start = i > 0 ? g[i].sign != g[i - 1].sign : g[i].a >= 2;
+    bool end = i + 1 < g.size() ? g[i].sign != g[i + 1].sign : g[i].b + 2 < frames;
+    b.complete_strokes += start && end;
+  }
+  b.mode = std::string(b.half_beats >= 2 ? "MT" : "HT");
+  return b;
+}
+
+}  // namespace
+
+Segmentation segment(const Midlines& m, const HeadFrame& hf, const WholeBody& body) {
+  Segmentation seg;
+  const std::size_t frames = m.time_s.size();
+  // The head frame is not used: see tail_offsets.
+  (void)hf;
+  const std::vector<double> tail = tail_offsets(m);
   // Smooth over about a quarter of the dominant tail period so that tracking noise on the tail
   // does not read as activity.
   double dt = frames > 1 ? (m.time_s.back() - m.time_s.front()) / (frames - 1) : 0.0;
@@ -87,7 +140,6 @@ Segmentation segment(const Midlines& m, const HeadFrame& hf, const WholeBody& bo
     return seg;
   }
   seg.threshold_L = 0.2 * peak;
-  struct Run { std::size_t a, b; double sign; };
   std::vector<Run> runs;
   for (std::size_t f = 0; f < frames; ++f) {
     bool on = seg.activity_L[f] > seg.threshold_L;
@@ -123,40 +175,8 @@ Segmentation segment(const Midlines& m, const HeadFrame& hf, const WholeBody& bo
   for (std::size_t f = 0; f < frames; ++f)
     if (!in_burst[f] && std::isfinite(tail[f])) rest.push_back(tail[f]);
   double baseline = rest.size() >= 3 ? percentile(rest, 0.5) : percentile(tail, 0.5);
-  for (const auto& g : groups) {
-    Burst b;
-    b.start_s = m.time_s[g.front().a];
-    b.end_s = m.time_s[g.back().b];
-    // Blips: too short for a stroke, or too weak next to the strongest activity.
-    double top = 0.0;
-    for (std::size_t f = g.front().a; f <= g.back().b; ++f) top = std::max(top, seg.activity_L[f]);
-    if (g.size() == 1 && (g.front().b - g.front().a < 2 || top < 2 * seg.threshold_L)) continue;
-    if (std::isfinite(period) && b.end_s - b.start_s < 0.1 * period) continue;
-    // Half beats: tail reversals whose excursion is at least half the burst's largest, so that
-    // the small overshoot as a ramped-down burst ends does not count as a beat.
-    std::vector<double> extremes;
-    for (std::size_t i = 0; i + 1 < g.size(); ++i)
-      if (g[i].sign != g[i + 1].sign) {
-        double e = 0.0;
-        for (std::size_t f = g[i].b; f <= g[i + 1].a; ++f)
-          if (std::isfinite(tail[f]) && std::abs(tail[f] - baseline) > std::abs(e)) e = tail[f] - baseline;
-        extremes.push_back(e);
-      }
-    double largest = 0.0;
-    for (double e : extremes) largest = std::max(largest, std::abs(e));
-    int reversals = 0;
-    for (double e : extremes) reversals += std::abs(e) >= 0.5 * largest;
-    // A stroke out and back is one half beat (one tail extremum); each further reversal adds one.
-    b.half_beats = std::max(1, reversals);
-    // A stroke is seen whole when it starts and ends at a reversal or at rest inside the data.
-    for (std::size_t i = 0; i < g.size(); ++i) {
-      bool start = i > 0 ? g[i].sign != g[i - 1].sign : g[i].a >= 2;
-      bool end = i + 1 < g.size() ? g[i].sign != g[i + 1].sign : g[i].b + 2 < frames;
-      b.complete_strokes += start && end;
-    }
-    b.mode = std::string(b.half_beats >= 2 ? "MT" : "HT");
-    seg.bursts.push_back(b);
-  }
+  for (const auto& g : groups)
+    if (const auto b = burst_of(g, tail, baseline, seg.activity_L, seg.threshold_L, period, m)) seg.bursts.push_back(*b);
   for (std::size_t i = 0; i < seg.bursts.size(); ++i) {
     Burst& b = seg.bursts[i];
     double next = i + 1 < seg.bursts.size() ? seg.bursts[i + 1].start_s : m.time_s.back();
