@@ -8,6 +8,7 @@
 
 #include <Eigen/Dense>
 
+#include "koi/angles.hpp"
 #include "koi/fitting.hpp"
 
 namespace koi::fit {
@@ -21,18 +22,6 @@ double median(std::vector<double> v) {
   return v[v.size() / 2];
 }
 
-void unwrap(std::vector<double>& a) {
-  double prev = kNaN, offset = 0.0;
-  for (double& x : a) {
-    if (!std::isfinite(x)) continue;
-    if (std::isfinite(prev)) {
-      double d = x + offset - prev;
-      offset -= 2 * std::numbers::pi * std::round(d / (2 * std::numbers::pi));
-    }
-    x += offset;
-    prev = x;
-  }
-}
 }  // namespace
 
 Midlines normalize(const Recording& rec, double length_m_override) {
@@ -121,7 +110,7 @@ HeadFrame head_frame(const Midlines& m, double head_end_L) {
     hf.snout_L.push_back(snout);
     hf.heading_rad.push_back(std::atan2(dir.y(), dir.x()));
   }
-  unwrap(hf.heading_rad);
+  unwrap_angles(hf.heading_rad, 2 * std::numbers::pi);
   return hf;
 }
 

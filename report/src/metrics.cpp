@@ -3,6 +3,7 @@
 #include <cmath>
 #include <string>
 
+#include "koi/angles.hpp"
 #include "koi/report.hpp"
 
 namespace koi::report {
@@ -16,14 +17,10 @@ double wrap_deg(double a) {
 }
 
 std::vector<double> unwrap_deg(const std::vector<double>& a) {
-  std::vector<double> out(a.size(), kNaN);
-  double prev = kNaN, offset = 0;
-  for (size_t i = 0; i < a.size(); ++i) {
-    if (!std::isfinite(a[i])) continue;
-    if (std::isfinite(prev)) offset += -360.0 * std::round((a[i] + offset - prev) / 360.0);
-    out[i] = a[i] + offset;
-    prev = out[i];
-  }
+  std::vector<double> out = a;
+  unwrap_angles(out, 360.0);
+  for (double& x : out)
+    if (!std::isfinite(x)) x = kNaN;
   return out;
 }
 
