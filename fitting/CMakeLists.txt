@@ -11,6 +11,7 @@ add_library(koi_fitting
   src/segmentation.cpp
   src/fit.cpp
   src/fit_solve.cpp
+  src/schur_covariance.cpp
   src/spectrum.cpp
   src/output.cpp
   src/batch.cpp

@@ -6,6 +6,7 @@
 #include <limits>
 
 #include "fit_phases.hpp"
+#include "schur_covariance.hpp"
 
 namespace koi::fit::detail {
 namespace {
@@ -270,23 +271,16 @@ Eigen::Matrix<double, kNumParams, kNumParams, Eigen::RowMajor> parameter_covaria
                                                                                     FitResult& res) {
   Eigen::Matrix<double, kNumParams, kNumParams, Eigen::RowMajor> cov;
   cov.setConstant(kNaN);
-  ceres::Covariance::Options co;
-  // Dense SVD (Eigen): with SPARSE_QR (SuiteSparseQR on BLAS) the last digits of the
-  // covariance changed between a batch and its rerun after a kill (the cause not pinned down;
-  // one OpenMP thread did not help), so a resumed batch differed from an uninterrupted one
-  // (tests/fitting/test_batch_crash.cpp); the Jacobian has a dozen
-  // columns, so the dense factorization costs little. Its rank test is SuiteSparseQR's default
-  // tolerance, singular values below 20 (m + n) eps of the largest (Ceres takes the squared
-  // ratio), so that the bouts SPARSE_QR gave standard errors keep them.
-  co.algorithm_type = ceres::DENSE_SVD;
-  co.num_threads = 1;
+  // The placements are eliminated frame by frame (schur_covariance.cpp says why not
+  // ceres::Covariance). Rank test: SuiteSparseQR's default tolerance, singular values below
+  // 20 (m + n) eps of the largest, squared for the normal matrix's eigenvalues, so that the bouts
+  // SPARSE_QR once gave standard errors keep them.
   const double rank_tolerance = 20.0 * (b.n_res + kNumParams) * std::numeric_limits<double>::epsilon();
-  co.min_reciprocal_condition_number = rank_tolerance * rank_tolerance;
-  ceres::Covariance covariance(co);
-  std::vector<std::pair<const double*, const double*>> blocks = {{f.p.data(), f.p.data()}};
-  if (covariance.Compute(blocks, f.pb.get())) {
-    covariance.GetCovarianceBlock(f.p.data(), f.p.data(), cov.data());
-    cov *= res.sigma_L * res.sigma_L;
+  std::vector<double*> poses;
+  for (auto& q : f.poses) poses.push_back(q.data());
+  Eigen::MatrixXd c;
+  if (schur_covariance(*f.pb, f.p.data(), poses, rank_tolerance * rank_tolerance, c)) {
+    cov = c * (res.sigma_L * res.sigma_L);
   } else {
     res.warnings.push_back("covariance not computable (parameters not identifiable from this bout)");
   }

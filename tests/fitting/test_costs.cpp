@@ -5,6 +5,7 @@
 #include <random>
 
 #include "../../fitting/src/costs.hpp"
+#include "../../fitting/src/schur_covariance.hpp"
 #include "synth.hpp"
 
 namespace {
@@ -150,3 +151,79 @@ TEST(FittingCosts, WorldCostJacobianWithGapsAndMissingSnout) {
 }
 
 }  // namespace
+
+// The fit's covariance eliminates the per-frame placements one block at a time
+// (fitting/src/schur_covariance.cpp). Checked against ceres::Covariance's DENSE_SVD, which
+// factors the whole Jacobian, on a problem of the same shape: four global parameters (one held
+// fixed by a SubsetManifold, as the fit's fixed parameters are) and three per frame, with
+// residuals nonlinear in both.
+namespace {
+struct FrameResidual {
+  double x0;
+  bool uses_third;  // false: the frame's third parameter enters no residual (rank deficient)
+  template <typename T>
+  bool operator()(const T* g, const T* q, T* r) const {
+    for (int j = 0; j < 6; ++j) {
+      const double x = x0 + 0.3 * j;
+      r[j] = sin(g[0] * x) + g[1] * x * x + g[2] * cos(q[0] + x) + g[3] * x * x * x + q[1] * x * g[1] - 0.2 * x;
+      if (uses_third) r[j] += exp(0.1 * q[2] * x) * g[0];
+    }
+    return true;
+  }
+};
+
+struct CovarianceProblem {
+  std::array<double, 4> g{0.7, -0.3, 1.1, 0.5};
+  std::vector<std::array<double, 3>> q;
+  ceres::Problem pb;
+  CovarianceProblem(int frames, bool deficient_frame) {
+    std::mt19937 rng(4);
+    std::uniform_real_distribution<double> u(-1, 1);
+    q.resize(frames);
+    for (int k = 0; k < frames; ++k) {
+      q[k] = {u(rng), u(rng), u(rng)};
+      const bool uses_third = !(deficient_frame && k == frames / 2);
+      pb.AddResidualBlock(new ceres::AutoDiffCostFunction<FrameResidual, 6, 4, 3>(new FrameResidual{0.1 * k, uses_third}),
+                          nullptr, g.data(), q[k].data());
+    }
+    pb.SetManifold(g.data(), new ceres::SubsetManifold(4, {2}));
+  }
+  std::vector<double*> locals() {
+    std::vector<double*> v;
+    for (auto& b : q) v.push_back(b.data());
+    return v;
+  }
+};
+}  // namespace
+
+// ceres::Covariance's DENSE_SVD of the whole Jacobian, the global block; false where it refuses.
+static bool dense_svd_covariance(CovarianceProblem& p, double rcond, Eigen::Matrix<double, 4, 4, Eigen::RowMajor>& out) {
+  ceres::Covariance::Options co;
+  co.algorithm_type = ceres::DENSE_SVD;
+  co.min_reciprocal_condition_number = rcond;
+  ceres::Covariance ceres_cov(co);
+  if (!ceres_cov.Compute(std::vector<std::pair<const double*, const double*>>{{p.g.data(), p.g.data()}}, &p.pb)) return false;
+  ceres_cov.GetCovarianceBlock(p.g.data(), p.g.data(), out.data());
+  return true;
+}
+
+TEST(FitCovariance, SchurEliminationMatchesCeresDenseSvd) {
+  CovarianceProblem p(40, false);
+  const double rcond = 1e-24;
+  Eigen::MatrixXd schur;
+  ASSERT_TRUE(koi::fit::detail::schur_covariance(p.pb, p.g.data(), p.locals(), rcond, schur));
+  Eigen::Matrix<double, 4, 4, Eigen::RowMajor> dense;
+  ASSERT_TRUE(dense_svd_covariance(p, rcond, dense));
+  EXPECT_GT(dense.norm(), 0.0);
+  EXPECT_LT((schur - dense).norm(), 1e-9 * dense.norm()) << "Schur:\n" << schur << "\nDENSE_SVD:\n" << dense;
+  EXPECT_EQ(schur.row(2).norm(), 0.0);  // the fixed parameter has no variance
+}
+
+TEST(FitCovariance, RankDeficientPlacementIsRefusedAsCeresRefusesIt) {
+  CovarianceProblem p(40, true);
+  const double rcond = 1e-24;
+  Eigen::MatrixXd schur;
+  EXPECT_FALSE(koi::fit::detail::schur_covariance(p.pb, p.g.data(), p.locals(), rcond, schur));
+  Eigen::Matrix<double, 4, 4, Eigen::RowMajor> dense;
+  EXPECT_FALSE(dense_svd_covariance(p, rcond, dense));
+}
