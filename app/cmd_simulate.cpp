@@ -40,21 +40,89 @@ void run_verify(const Case& c, const std::string& case_path, const swimmer::Simu
   std::printf("wrote %s and %s/result.json\n", r.verification_path.c_str(), out.c_str());
 }
 
+struct SimulateArgs {
+  std::string case_path, output;
+  swimmer::SimulateOptions o;
+  std::vector<double> phases;
+  double reynolds = 0.0;
+  bool check_only = false, verify = false;
+  swimmer::VerifyOptions v;
+  std::string far_field;  // empty: the case's
+  int ensemble = 0, sensitivity = 0;  // members (0: a single run)
+  swimmer::EnsembleOptions e;
+};
+
+// koi simulate --check: the run's own checks and estimate, for each --verify grid too.
+void print_check(const SimulateArgs& a, const Case& c) {
+  const swimmer::RunEstimate e = swimmer::check_run(c, a.case_path, a.o);
+  std::printf("%s: parameters OK (Re = %.4g; %s)\n", a.case_path.c_str(), c.reynolds(), e.describe().c_str());
+  if (a.verify)
+    for (int n : swimmer::verification_grids(e.cells_per_length, a.v.refinement_ratio)) {
+      swimmer::SimulateOptions g = a.o;
+      g.cells_per_length = n;
+      std::printf("  --verify grid: %s\n", swimmer::check_run(c, a.case_path, g).describe().c_str());
+    }
+}
+
+// --ensemble / --sensitivity, then --verify's three grids if asked: their fine grid becomes DIR
+// (the nominal run's grid) and ensemble.json stays.
+void run_members(SimulateArgs& a, const Case& c, ProgressLine& progress) {
+  a.e.kind = a.ensemble > 0 ? swimmer::EnsembleKind::fit : swimmer::EnsembleKind::sensitivity;
+  a.e.members = std::max(a.ensemble, a.sensitivity);
+  a.e.member_done = [](int done, int total, const std::string& what) {
+    std::fprintf(stderr, "koi simulate: ensemble %d/%d, %s\n", done, total, what.c_str());
+  };
+  const swimmer::EnsembleResult er = swimmer::run_ensemble(c, a.case_path, a.o, a.e, a.output);
+  progress.finish();
+  if (!er.finished) throw Interrupted("interrupted; checkpoints in " + a.output + " (run the same command again to resume)");
+  std::printf("%s: %d of %d members finished (%d draws redrawn), %.0f s; wrote %s\n", c.name.c_str(), er.members_ok,
+              er.members, er.redrawn, er.wall_s, er.json_path.c_str());
+  if (a.verify) run_verify(c, a.case_path, a.o, a.v, a.output);
+}
+
+// One run into DIR.
+void run_single(SimulateArgs& a, const Case& c, ProgressLine& progress) {
+  swimmer::SimulateResult r = swimmer::simulate(c, a.case_path, a.o, a.output);
+  progress.finish();
+  if (!r.finished) throw Interrupted("interrupted; checkpoint in " + a.output + " (run the same command again to resume)");
+  const auto& l = r.last_cycle;
+  std::printf("%s: Re %.4g, %d cells/L, %d cycles%s%s; last cycle: U_a %.4f L/T, turning %.2f deg, C_P %.4g, Fr %.3f; "
+              "wrote %s/result.json\n",
+              c.name.c_str(), r.reynolds, r.cells_per_length, r.cycles, r.periodic ? " (periodic state reached)" : "",
+              r.resumed ? " (resumed)" : "", l.U_a_L_per_T, l.turning_deg, l.C_P, l.froude_efficiency, a.output.c_str());
+}
+
+void run_simulate(SimulateArgs& a) {
+  const PathArg dir{"-o", a.output};
+  check_distinct_paths({{"the case", a.case_path}},
+                       outputs_in(dir, {"timeseries.csv", "result.json", "midlines.json", "trajectory.csv", "checkpoint.bin",
+                                        "checkpoint.json", "verification.json", "verify", "ensemble.json"}));
+  check_output_folder(dir);
+  a.o.far_field = swimmer::far_field_from_name(a.far_field);  // empty: the case's
+  Case c = read_case(a.case_path);
+  if (a.reynolds > 0) c.simulation.reynolds = a.reynolds;
+  if (!a.phases.empty()) a.o.snapshot_phases_T = a.phases;
+  for (double p : a.o.snapshot_phases_T)
+    if (!(p >= 0)) throw Error("--snapshot-phases: phases must be non-negative (units of T)");
+  if (a.check_only) return print_check(a, c);
+  a.o.stop = &interrupted;
+  ProgressLine progress("simulate " + c.name);
+  a.o.progress = [&](const swimmer::SimulateOptions::Progress& p) {
+    char d[160];
+    std::snprintf(d, sizeof d, "t/T %.3f of %.3g, %.1f steps/s, %.0f s left", p.t_T, p.end_T, p.steps_per_s, p.eta_s);
+    progress.update(p.t_T / p.end_T, d);
+  };
+  if (a.ensemble > 0 || a.sensitivity > 0) return run_members(a, c, progress);
+  if (a.verify) return run_verify(c, a.case_path, a.o, a.v, a.output);
+  run_single(a, c, progress);
+}
+
 }  // namespace
 
+// The option table is long because every flag carries its help text; what a run does is in
+// run_simulate above.
 void register_simulate(CLI::App& app) {
-  struct Args {
-    std::string case_path, output;
-    swimmer::SimulateOptions o;
-    std::vector<double> phases;
-    double reynolds = 0.0;
-    bool check_only = false, verify = false;
-    swimmer::VerifyOptions v;
-    std::string far_field;  // empty: the case's
-    int ensemble = 0, sensitivity = 0;  // members (0: a single run)
-    swimmer::EnsembleOptions e;
-  };
-  auto args = std::make_shared<Args>();
+  auto args = std::make_shared<SimulateArgs>();
   auto* cmd = app.add_subcommand("simulate", "Simulate the self-propelled fish of a case (burst-and-coast or cruising)");
   cmd->add_option("case", args->case_path, "Case file (koi.case/1 or koi.fit/1 JSON)")->required()->check(CLI::ExistingFile);
   cmd->add_option("-o,--output", args->output, "Output folder: timeseries.csv, result.json, midlines.json, trajectory.csv, snapshots/")->required();
@@ -129,66 +197,7 @@ void register_simulate(CLI::App& app) {
       ->check(CLI::Range(0, 3));
   cmd->add_flag("--force", args->o.force,
                 "Run even when the estimated time steps, wall time or memory are beyond sane limits (refused otherwise)");
-  cmd->callback([args] {
-    const PathArg dir{"-o", args->output};
-    check_distinct_paths({{"the case", args->case_path}},
-                         outputs_in(dir, {"timeseries.csv", "result.json", "midlines.json", "trajectory.csv",
-                                          "checkpoint.bin", "checkpoint.json", "verification.json", "verify",
-                                           "ensemble.json"}));
-    check_output_folder(dir);
-    args->o.far_field = swimmer::far_field_from_name(args->far_field);  // empty: the case's
-    Case c = read_case(args->case_path);
-    if (args->reynolds > 0) c.simulation.reynolds = args->reynolds;
-    if (!args->phases.empty()) args->o.snapshot_phases_T = args->phases;
-    for (double p : args->o.snapshot_phases_T)
-      if (!(p >= 0)) throw Error("--snapshot-phases: phases must be non-negative (units of T)");
-    if (args->check_only) {
-      const swimmer::RunEstimate e = swimmer::check_run(c, args->case_path, args->o);
-      std::printf("%s: parameters OK (Re = %.4g; %s)\n", args->case_path.c_str(), c.reynolds(), e.describe().c_str());
-      if (args->verify)
-        for (int n : swimmer::verification_grids(e.cells_per_length, args->v.refinement_ratio)) {
-          swimmer::SimulateOptions g = args->o;
-          g.cells_per_length = n;
-          std::printf("  --verify grid: %s\n", swimmer::check_run(c, args->case_path, g).describe().c_str());
-        }
-      return;
-    }
-    args->o.stop = &interrupted;
-    ProgressLine progress("simulate " + c.name);
-    args->o.progress = [&](const swimmer::SimulateOptions::Progress& p) {
-      char d[160];
-      std::snprintf(d, sizeof d, "t/T %.3f of %.3g, %.1f steps/s, %.0f s left", p.t_T, p.end_T, p.steps_per_s, p.eta_s);
-      progress.update(p.t_T / p.end_T, d);
-    };
-    if (args->ensemble > 0 || args->sensitivity > 0) {
-      args->e.kind = args->ensemble > 0 ? swimmer::EnsembleKind::fit : swimmer::EnsembleKind::sensitivity;
-      args->e.members = std::max(args->ensemble, args->sensitivity);
-      args->e.member_done = [](int done, int total, const std::string& what) {
-        std::fprintf(stderr, "koi simulate: ensemble %d/%d, %s\n", done, total, what.c_str());
-      };
-      const swimmer::EnsembleResult er = swimmer::run_ensemble(c, args->case_path, args->o, args->e, args->output);
-      progress.finish();
-      if (!er.finished)
-        throw Interrupted("interrupted; checkpoints in " + args->output + " (run the same command again to resume)");
-      std::printf("%s: %d of %d members finished (%d draws redrawn), %.0f s; wrote %s\n", c.name.c_str(), er.members_ok,
-                  er.members, er.redrawn, er.wall_s, er.json_path.c_str());
-      // With --verify as well, the three grids run after the ensemble; their fine grid becomes
-      // DIR (the nominal run's grid) and ensemble.json stays.
-      if (args->verify) run_verify(c, args->case_path, args->o, args->v, args->output);
-      return;
-    }
-    if (args->verify) return run_verify(c, args->case_path, args->o, args->v, args->output);
-    swimmer::SimulateResult r = swimmer::simulate(c, args->case_path, args->o, args->output);
-    progress.finish();
-    if (!r.finished)
-      throw Interrupted("interrupted; checkpoint in " + args->output + " (run the same command again to resume)");
-    const auto& a = r.last_cycle;
-    std::printf("%s: Re %.4g, %d cells/L, %d cycles%s%s; last cycle: U_a %.4f L/T, turning %.2f deg, C_P %.4g, Fr %.3f; "
-                "wrote %s/result.json\n",
-                c.name.c_str(), r.reynolds, r.cells_per_length, r.cycles, r.periodic ? " (periodic state reached)" : "",
-                r.resumed ? " (resumed)" : "",
-                a.U_a_L_per_T, a.turning_deg, a.C_P, a.froude_efficiency, args->output.c_str());
-  });
+  cmd->callback([args] { run_simulate(*args); });
 }
 
 }  // namespace koi::cli

@@ -183,34 +183,23 @@ nlohmann::json clip_meta(const TrackOptions& opt, const ClipModel& model, bool i
   return meta;
 }
 
-}  // namespace
+// Every frame's observation, in order: frames are decoded on a second thread while this one
+// tracks; the clip's background model is learnt first from frames spread over the clip.
+struct ObservedClip {
+  std::vector<Observation> obs;
+  ClipModel model;
+  bool interrupted = false;  // stop() asked for it: the frames so far
+};
 
-MidlineSet track(const std::string& input, const TrackOptions& opt, const ProgressCallback& progress,
-                 const StopRequested& stop) {
-  if (opt.points < 2) throw TrackingError("--points must be at least 2");
-  if (!(opt.pixels_per_metre > 0) && !(opt.body_length_m > 0))
-    throw TrackingError("give the scale: --pixels-per-metre or --body-length (metres)");
-  if (!(opt.edge_fraction > 0 && opt.edge_fraction < 1)) throw TrackingError("edge fraction must be in (0, 1)");
-  auto src = FrameSource::open(input);
-  MidlineSet out;
-  out.source = input;
-  if (opt.fps > 0) {
-    out.fps = opt.fps, out.fps_source = "flag";
-  } else if (src->container_fps() > 0) {
-    out.fps = src->container_fps(), out.fps_source = "container";
-  } else {
-    throw TrackingError(input + ": the input has no frame rate; give --fps");
-  }
-  std::map<int, cv::Point2d> camera;
-  if (!opt.camera_offsets_path.empty()) camera = read_camera_offsets(opt.camera_offsets_path);
-
-  // Frames are decoded on a second thread while this one tracks.
+ObservedClip observe_frames(const std::string& input, FrameSource& src, const TrackOptions& opt,
+                            const ProgressCallback& progress, const StopRequested& stop) {
+  ObservedClip c;
   FrameQueue queue(16);
   std::exception_ptr decode_error;
   auto decode = [&] {
     try {
       Frame f;
-      while (!queue.closed() && src->read(f)) queue.push(std::move(f));
+      while (!queue.closed() && src.read(f)) queue.push(std::move(f));
     } catch (...) {
       decode_error = std::current_exception();
     }
@@ -221,7 +210,7 @@ MidlineSet track(const std::string& input, const TrackOptions& opt, const Progre
   auto next = [&](Frame& f) {
     if (opt.threaded) return queue.pop(f);
     f.error.clear();
-    return src->read(f);
+    return src.read(f);
   };
   struct Joiner {
     FrameQueue& q;
@@ -232,18 +221,15 @@ MidlineSet track(const std::string& input, const TrackOptions& opt, const Progre
     }
   } joiner{queue, decoder};
 
-  std::vector<Observation> obs;
   std::vector<Frame> pending;  // frames read before the clip model exists
   std::unique_ptr<FrameTracker> tracker;
-  ClipModel model;
-  const int total = src->frame_count();
-  bool interrupted = false;
+  const int total = src.frame_count();
   auto track_one = [&](const Frame& f) {
     Observation o;
     if (f.gray.empty()) o.flag = f.error.empty() ? "empty frame" : f.error;
     else o = tracker->track(f.gray);
-    obs.push_back(std::move(o));
-    if (progress) progress(static_cast<int>(obs.size()), total);
+    c.obs.push_back(std::move(o));
+    if (progress) progress(static_cast<int>(c.obs.size()), total);
   };
   // Background models learnt from frames spread over the clip need those frames before the
   // first one is tracked: the frames are kept in memory up to kBufferBytes (one decoding
@@ -252,8 +238,8 @@ MidlineSet track(const std::string& input, const TrackOptions& opt, const Progre
   const bool sampled = opt.background != Background::flat;
   std::size_t pending_bytes = 0;
   auto start = [&](const std::vector<cv::Mat>& samples) {
-    model = learn_clip_model(samples, opt);
-    tracker = std::make_unique<FrameTracker>(model, opt);
+    c.model = learn_clip_model(samples, opt);
+    tracker = std::make_unique<FrameTracker>(c.model, opt);
     for (const Frame& p : pending) track_one(p);
     pending.clear();
   };
@@ -267,7 +253,7 @@ MidlineSet track(const std::string& input, const TrackOptions& opt, const Progre
   Frame f;
   while (next(f)) {
     if (stop && stop()) {
-      interrupted = true;
+      c.interrupted = true;
       break;
     }
     if (tracker) {
@@ -290,6 +276,34 @@ MidlineSet track(const std::string& input, const TrackOptions& opt, const Progre
     throw TrackingError(input + ": none of the " + std::to_string(pending.size()) + " frames could be decoded");
   }
 
+  return c;
+}
+
+}  // namespace
+
+MidlineSet track(const std::string& input, const TrackOptions& opt, const ProgressCallback& progress,
+                 const StopRequested& stop) {
+  if (opt.points < 2) throw TrackingError("--points must be at least 2");
+  if (!(opt.pixels_per_metre > 0) && !(opt.body_length_m > 0))
+    throw TrackingError("give the scale: --pixels-per-metre or --body-length (metres)");
+  if (!(opt.edge_fraction > 0 && opt.edge_fraction < 1)) throw TrackingError("edge fraction must be in (0, 1)");
+  auto src = FrameSource::open(input);
+  MidlineSet out;
+  out.source = input;
+  if (opt.fps > 0) {
+    out.fps = opt.fps, out.fps_source = "flag";
+  } else if (src->container_fps() > 0) {
+    out.fps = src->container_fps(), out.fps_source = "container";
+  } else {
+    throw TrackingError(input + ": the input has no frame rate; give --fps");
+  }
+  std::map<int, cv::Point2d> camera;
+  if (!opt.camera_offsets_path.empty()) camera = read_camera_offsets(opt.camera_offsets_path);
+
+  ObservedClip clip = observe_frames(input, *src, opt, progress, stop);
+  std::vector<Observation>& obs = clip.obs;
+  const int total = src->frame_count();
+
   // Scale first: the head/tail pass wants camera offsets in pixels.
   std::vector<double> lengths;
   for (const auto& o : obs)
@@ -311,7 +325,7 @@ MidlineSet track(const std::string& input, const TrackOptions& opt, const Progre
 
   out.world_coordinates = !camera.empty();
   const int flagged = append_frames(obs, a_is_head, camera, median_length, out);
-  out.meta = clip_meta(opt, model, src->is_video(), flagged, median_length, interrupted);
+  out.meta = clip_meta(opt, clip.model, src->is_video(), flagged, median_length, clip.interrupted);
   // The frames the container announced that the file ends before: all at the end of the clip.
   int missing = 0;
   for (auto it = out.frames.rbegin(); it != out.frames.rend() && it->flag == kMissingFrameError; ++it) ++missing;
