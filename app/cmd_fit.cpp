@@ -9,16 +9,94 @@
 
 namespace koi::cli {
 
-void register_fit(CLI::App& app) {
-  struct Args {
-    std::string input, output, manifest, width_profile, loss = "huber", mode = "auto", bouts = "all";
-    double X0 = -1.0, px_per_m = 0.0, units_per_m = 0.0;
-    int threads = 0, points = 0;
-    bool force = false;
-    fit::ReadOptions read;
-    fit::FitOptions fit;
+namespace {
+
+struct FitArgs {
+  std::string input, output, manifest, width_profile, loss = "huber", mode = "auto", bouts = "all";
+  double X0 = -1.0, px_per_m = 0.0, units_per_m = 0.0;
+  int threads = 0, points = 0;
+  bool force = false;
+  fit::ReadOptions read;
+  fit::FitOptions fit;
+};
+
+// One recording into one koi.fit/1, its summary line on stdout.
+void fit_one(const FitArgs& a) {
+  if (a.input.empty()) throw Error("give a midline file, a folder, or --manifest");
+  check_distinct_paths({{"the midlines", a.input}, {"--width-profile", a.width_profile}}, {{"-o", a.output}});
+  fit::Recording rec = fit::read_recording(a.input, a.read);
+  if (a.points > 0 && rec.num_points() != a.points)
+    throw Error(a.input + ": has " + std::to_string(rec.num_points()) + " points per midline, expected " +
+                std::to_string(a.points));
+  fit::FitResult r = fit::fit_recording(rec, a.fit);
+  fit::write_fit(r, a.output);
+  auto v = [&](const char* n) { const auto* p = r.find(n); return p ? p->value : 0.0; };
+  auto se = [&](const char* n) { const auto* p = r.find(n); return p ? p->se : 0.0; };
+  std::printf("%s: %s, %s, A_max %.4g ± %.2g L, lambda %.4g ± %.2g L, T %.4g ± %.2g s, phi0 %.4g ± %.2g rad, "
+              "X0 %.3g L, RMS residual %.3g %% L, turning %.1f deg -> %s\n",
+              a.input.c_str(), r.status.c_str(), r.mode.c_str(), v("A_max_L"),
+              se("A_max_L"), v("lambda_L"), se("lambda_L"), v("T_s"), se("T_s"), v("phi0_rad"), se("phi0_rad"),
+              v("X0_L"), 100 * r.rms_residual_L, r.body.turning_deg, a.output.c_str());
+  for (const auto& w : r.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
+  if (r.status == "suspect")
+    for (const auto& why : r.status_reasons) std::fprintf(stderr, "suspect: %s\n", why.c_str());
+  if (!r.converged) throw Error(a.input + ": " + r.message + " (result written, flagged)");
+}
+
+// A folder or manifest of bouts into DIR (docs/fitting.md, "Batches").
+void fit_batch(const FitArgs& a) {
+  namespace fs = std::filesystem;
+  std::vector<fit::BoutJob> jobs = a.manifest.empty() ? fit::scan_folder(a.input) : fit::read_manifest(a.manifest);
+  if (jobs.empty()) throw Error((a.manifest.empty() ? a.input : a.manifest) + ": no bouts to fit");
+  {
+    const PathArg dir{"-o", a.output};
+    std::vector<PathArg> inputs{{"--manifest", a.manifest}, {"--width-profile", a.width_profile}}, outputs{dir};
+    for (const auto& j : jobs) {
+      inputs.push_back({"the midlines of bout " + j.bout, j.input});
+      for (const char* ext : {".fit.json", ".failed.json"}) outputs.push_back({"-o", (fs::path(a.output) / (j.bout + ext)).string()});
+    }
+    outputs.push_back({"-o", (fs::path(a.output) / "summary.csv").string()});
+    check_distinct_paths(inputs, outputs);
+    check_output_folder(dir);
+  }
+  fit::BatchOptions o;
+  o.out_dir = a.output;
+  o.threads = a.threads;
+  o.force = a.force;
+  o.every_bout = a.bouts == "all";
+  o.read = a.read;
+  o.fit = a.fit;
+  o.stop = &interrupted;
+  ProgressLine progress("fit " + std::to_string(jobs.size()) + " bouts");
+  o.progress = [&](int done, int total, const std::string& bout) {
+    progress.update(static_cast<double>(done) / total, std::to_string(done) + "/" + std::to_string(total) + " " + bout);
   };
-  auto a = std::make_shared<Args>();
+  fit::BatchReport rep = fit::run_batch(jobs, o);
+  progress.finish();
+  std::printf("%d recordings: %d fitted, %d failed, %d already done, %d not started; %d later bouts of the same "
+              "recordings -> %s/summary.csv\n",
+              rep.total, rep.fitted, rep.failed, rep.skipped, rep.not_started, rep.later_bouts, a.output.c_str());
+  if (rep.not_started > 0) throw Interrupted("interrupted: re-run the same command to fit the remaining bouts");
+}
+
+void run_fit(FitArgs& a) {
+  if (a.X0 >= 0) a.fit.X0_L = a.X0;
+  a.fit.loss = a.loss == "none" ? fit::Loss::none : a.loss == "cauchy" ? fit::Loss::cauchy : fit::Loss::huber;
+  a.fit.mode = a.mode;
+  if (a.px_per_m > 0) a.read.metres_per_unit = 1.0 / a.px_per_m;
+  if (a.units_per_m > 0) a.read.metres_per_unit = 1.0 / a.units_per_m;
+  if (!a.width_profile.empty()) a.fit.body.shape = fit::read_width_profile(a.width_profile);
+  const bool batch = !a.manifest.empty() || (!a.input.empty() && std::filesystem::is_directory(a.input));
+  if (batch) fit_batch(a);
+  else fit_one(a);
+}
+
+}  // namespace
+
+// The option table is long because every flag carries its help text; what a fit does is in
+// run_fit above.
+void register_fit(CLI::App& app) {
+  auto a = std::make_shared<FitArgs>();
   auto* cmd = app.add_subcommand(
       "fit",
       "Fit Eq. (1) to midlines (koi midlines JSON/CSV, tracking CSV, DeepLabCut CSV, SLEAP analysis CSV,\n"
@@ -76,69 +154,7 @@ void register_fit(CLI::App& app) {
   cmd->add_option("--bouts", a->bouts, "Batch: fit every burst of a recording (all: burst k >= 1 is bout <name>~b<k>) "
                   "or only the first (first)")->capture_default_str()->check(CLI::IsMember({"all", "first"}));
 
-  cmd->callback([a] {
-    if (a->X0 >= 0) a->fit.X0_L = a->X0;
-    a->fit.loss = a->loss == "none" ? fit::Loss::none : a->loss == "cauchy" ? fit::Loss::cauchy : fit::Loss::huber;
-    a->fit.mode = a->mode;
-    if (a->px_per_m > 0) a->read.metres_per_unit = 1.0 / a->px_per_m;
-    if (a->units_per_m > 0) a->read.metres_per_unit = 1.0 / a->units_per_m;
-    if (!a->width_profile.empty()) a->fit.body.shape = fit::read_width_profile(a->width_profile);
-    namespace fs = std::filesystem;
-    const bool batch = !a->manifest.empty() || (!a->input.empty() && fs::is_directory(a->input));
-    if (!batch) {
-      if (a->input.empty()) throw Error("give a midline file, a folder, or --manifest");
-      check_distinct_paths({{"the midlines", a->input}, {"--width-profile", a->width_profile}}, {{"-o", a->output}});
-      fit::Recording rec = fit::read_recording(a->input, a->read);
-      if (a->points > 0 && rec.num_points() != a->points)
-        throw Error(a->input + ": has " + std::to_string(rec.num_points()) + " points per midline, expected " +
-                    std::to_string(a->points));
-      fit::FitResult r = fit::fit_recording(rec, a->fit);
-      fit::write_fit(r, a->output);
-      auto v = [&](const char* n) { const auto* p = r.find(n); return p ? p->value : 0.0; };
-      auto se = [&](const char* n) { const auto* p = r.find(n); return p ? p->se : 0.0; };
-      std::printf("%s: %s, %s, A_max %.4g ± %.2g L, lambda %.4g ± %.2g L, T %.4g ± %.2g s, phi0 %.4g ± %.2g rad, "
-                  "X0 %.3g L, RMS residual %.3g %% L, turning %.1f deg -> %s\n",
-                  a->input.c_str(), r.status.c_str(), r.mode.c_str(), v("A_max_L"),
-                  se("A_max_L"), v("lambda_L"), se("lambda_L"), v("T_s"), se("T_s"), v("phi0_rad"), se("phi0_rad"),
-                  v("X0_L"), 100 * r.rms_residual_L, r.body.turning_deg, a->output.c_str());
-      for (const auto& w : r.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
-      if (r.status == "suspect")
-        for (const auto& why : r.status_reasons) std::fprintf(stderr, "suspect: %s\n", why.c_str());
-      if (!r.converged) throw Error(a->input + ": " + r.message + " (result written, flagged)");
-      return;
-    }
-    std::vector<fit::BoutJob> jobs = a->manifest.empty() ? fit::scan_folder(a->input) : fit::read_manifest(a->manifest);
-    if (jobs.empty()) throw Error((a->manifest.empty() ? a->input : a->manifest) + ": no bouts to fit");
-    {
-      const PathArg dir{"-o", a->output};
-      std::vector<PathArg> inputs{{"--manifest", a->manifest}, {"--width-profile", a->width_profile}}, outputs{dir};
-      for (const auto& j : jobs) {
-        inputs.push_back({"the midlines of bout " + j.bout, j.input});
-        for (const char* ext : {".fit.json", ".failed.json"}) outputs.push_back({"-o", (fs::path(a->output) / (j.bout + ext)).string()});
-      }
-      outputs.push_back({"-o", (fs::path(a->output) / "summary.csv").string()});
-      check_distinct_paths(inputs, outputs);
-      check_output_folder(dir);
-    }
-    fit::BatchOptions o;
-    o.out_dir = a->output;
-    o.threads = a->threads;
-    o.force = a->force;
-    o.every_bout = a->bouts == "all";
-    o.read = a->read;
-    o.fit = a->fit;
-    o.stop = &interrupted;
-    ProgressLine progress("fit " + std::to_string(jobs.size()) + " bouts");
-    o.progress = [&](int done, int total, const std::string& bout) {
-      progress.update(static_cast<double>(done) / total, std::to_string(done) + "/" + std::to_string(total) + " " + bout);
-    };
-    fit::BatchReport rep = fit::run_batch(jobs, o);
-    progress.finish();
-    std::printf("%d recordings: %d fitted, %d failed, %d already done, %d not started; %d later bouts of the same "
-                "recordings -> %s/summary.csv\n",
-                rep.total, rep.fitted, rep.failed, rep.skipped, rep.not_started, rep.later_bouts, a->output.c_str());
-    if (rep.not_started > 0) throw Interrupted("interrupted: re-run the same command to fit the remaining bouts");
-  });
+  cmd->callback([a] { run_fit(*a); });
 }
 
 }  // namespace koi::cli
