@@ -20,6 +20,7 @@
 #include "cli_common.hpp"
 #include "koi/report.hpp"
 #include "koi/study.hpp"
+#include "koi/tracking.hpp"
 #include "pipeline.hpp"
 
 namespace koi::cli {
@@ -38,12 +39,6 @@ std::string lower_extension(const fs::path& p) {
 bool is_video_name(const fs::path& p) {
   static const std::set<std::string> kVideo = {".avi", ".mp4", ".mov", ".mkv", ".m4v", ".mpg", ".mpeg", ".wmv", ".webm"};
   return kVideo.count(lower_extension(p)) > 0;
-}
-
-// The image extensions koi track reads as a sequence (tracking/src/frame_source.cpp).
-bool is_image_name(const fs::path& p) {
-  static const std::set<std::string> kImage = {".png", ".tif", ".tiff", ".jpg", ".jpeg", ".bmp", ".pgm", ".ppm"};
-  return kImage.count(lower_extension(p)) > 0;
 }
 
 struct Video {
@@ -195,7 +190,7 @@ bool is_video_folder(const std::string& folder) {
   for (const auto& e : fs::directory_iterator(folder)) {
     if (!e.is_regular_file()) continue;
     videos = videos || is_video_name(e.path());
-    images = images || is_image_name(e.path());
+    images = images || tracking::is_image_name(e.path().string());
   }
   if (videos && images)
     throw Error(folder + ": holds both videos and images; give a glob ('" + folder +

@@ -26,20 +26,6 @@ struct IndexRow {
   TrajectoryMetrics metrics;  // NaN where there is no comparison
 };
 
-std::string csv_field(const std::string& s) {
-  if (s.find_first_of(",\"\n\r") == std::string::npos) return s;
-  std::string q = "\"";
-  for (char c : s) q += c == '"' ? std::string("\"\"") : std::string(1, c);
-  return q + "\"";
-}
-
-std::string csv_number(double v, int precision = 6) {
-  if (!std::isfinite(v)) return "";
-  char b[40];
-  std::snprintf(b, sizeof b, "%.*g", precision, v);
-  return b;
-}
-
 // A relative link: every byte outside the unreserved set percent-encoded, '/' kept.
 std::string href(const std::string& path) {
   std::string out;
@@ -105,10 +91,10 @@ std::string index_csv(const std::vector<IndexRow>& rows) {
     const TrajectoryMetrics& m = r.metrics;
     out += csv_field(r.entry->video) + "," + r.entry->status + "," + (r.frames < 0 ? "" : std::to_string(r.frames)) + "," +
            (r.frames_tracked < 0 ? "" : std::to_string(r.frames_tracked)) + "," + csv_field(r.bout) + "," +
-           csv_field(r.fit_status) + "," + csv_field(r.mode) + "," + csv_number(r.T_s) + "," +
-           csv_number(m.mean_speed_tracked_L_per_T) + "," + csv_number(m.mean_speed_predicted_L_per_T) + "," +
-           csv_number(m.mean_speed_error_pct, 4) + "," + csv_number(m.turning_tracked_deg) + "," +
-           csv_number(m.turning_predicted_deg) + "," + csv_field(r.entry->run_dir) + "," + csv_field(r.reason) + "\n";
+           csv_field(r.fit_status) + "," + csv_field(r.mode) + "," + csv_number(r.T_s, 6) + "," +
+           csv_number(m.mean_speed_tracked_L_per_T, 6) + "," + csv_number(m.mean_speed_predicted_L_per_T, 6) + "," +
+           csv_number(m.mean_speed_error_pct, 4) + "," + csv_number(m.turning_tracked_deg, 6) + "," +
+           csv_number(m.turning_predicted_deg, 6) + "," + csv_field(r.entry->run_dir) + "," + csv_field(r.reason) + "\n";
   }
   return out;
 }
@@ -166,6 +152,20 @@ IndexSummary build_index(const std::string& dir, const std::vector<IndexEntry>& 
   write_file_atomic(s.csv_path, index_csv(rows));
   write_file_atomic(s.html_path, index_html(rows, s, dir, command));
   return s;
+}
+
+std::string csv_field(const std::string& s) {
+  if (s.find_first_of(",\"\n\r") == std::string::npos) return s;
+  std::string q = "\"";
+  for (char c : s) q += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return q + "\"";
+}
+
+std::string csv_number(double v, int precision) {
+  if (!std::isfinite(v)) return "";
+  char b[40];
+  std::snprintf(b, sizeof b, "%.*g", precision, v);
+  return b;
 }
 
 }  // namespace koi::report

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <limits>
 
+#include "koi/report.hpp"
 #include "koi/study.hpp"
 #include "table.hpp"
 
@@ -13,25 +14,13 @@ namespace koi::study {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
+using report::csv_field;
+using report::csv_number;
 
 namespace detail {
 
 namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-
-std::string csv_field(const std::string& s) {
-  if (s.find_first_of(",\"\n\r") == std::string::npos) return s;
-  std::string q = "\"";
-  for (char c : s) q += c == '"' ? std::string("\"\"") : std::string(1, c);
-  return q + "\"";
-}
-
-std::string csv_number(double v) {
-  if (!std::isfinite(v)) return "";
-  char b[40];
-  std::snprintf(b, sizeof b, "%.9g", v);
-  return b;
-}
 
 std::string trim_line(std::string s) {
   while (!s.empty() && (s.back() == '\n' || s.back() == '\r' || s.back() == ' ')) s.pop_back();
@@ -106,8 +95,8 @@ Table read_table(const Spec& spec, const std::vector<Point>& points, const std::
     r.cells.push_back(r.status);
     if (!varied("cells_per_length")) r.cells.push_back(done ? std::to_string(r.cells_per_length) : "");
     if (!varied("cycles")) r.cells.push_back(done ? std::to_string(r.cycles) : "");
-    if (!varied("reynolds")) r.cells.push_back(done ? csv_number(r.reynolds) : "");
-    for (const std::string& q : spec.collect) r.cells.push_back(csv_number(r.value(q)));
+    if (!varied("reynolds")) r.cells.push_back(done ? csv_number(r.reynolds, 9) : "");
+    for (const std::string& q : spec.collect) r.cells.push_back(csv_number(r.value(q), 9));
     r.cells.push_back(r.reason);
     t.rows.push_back(std::move(r));
   }

@@ -130,8 +130,11 @@ TEST(TrackingReal, HeadFixedLarvaTailOverMovingStripes) {
   EXPECT_GE(st.tracked, 0.95 * st.frames);
   EXPECT_LT(st.length_cv, 0.09);
   EXPECT_EQ(st.flips, 0);
-  for (const auto& f : m.frames)
-    if (f.ok()) EXPECT_LT(f.points_px.front().y(), f.points_px.back().y()) << "snout below the tail at frame " << f.frame;
+  for (const auto& f : m.frames) {
+    if (f.ok()) {
+      EXPECT_LT(f.points_px.front().y(), f.points_px.back().y()) << "snout below the tail at frame " << f.frame;
+    }
+  }
 }
 
 }  // namespace

@@ -71,12 +71,6 @@ class VideoSource final : public FrameSource {
   cv::Size size_;
 };
 
-bool is_image_name(const fs::path& p) {
-  std::string e = p.extension().string();
-  std::transform(e.begin(), e.end(), e.begin(), [](unsigned char c) { return std::tolower(c); });
-  return e == ".png" || e == ".tif" || e == ".tiff" || e == ".jpg" || e == ".jpeg" || e == ".bmp" ||
-         e == ".pgm" || e == ".ppm";
-}
 
 // Natural order ("f2" before "f10"): sequences are often numbered without zero padding.
 bool natural_less(const std::string& a, const std::string& b) {
@@ -151,7 +145,7 @@ std::unique_ptr<FrameSource> FrameSource::open(const std::string& input) {
     if (files.empty()) throw TrackingError(input + ": no files match the pattern");
   } else if (fs::is_directory(input)) {
     for (const auto& e : fs::directory_iterator(input))
-      if (e.is_regular_file() && is_image_name(e.path())) files.push_back(e.path().string());
+      if (e.is_regular_file() && is_image_name(e.path().string())) files.push_back(e.path().string());
     if (files.empty()) throw TrackingError(input + ": folder has no images (png, tif, jpg, bmp)");
   } else {
     if (!fs::exists(input)) throw TrackingError(input + ": no such file");
@@ -163,6 +157,13 @@ std::unique_ptr<FrameSource> FrameSource::open(const std::string& input) {
   }
   std::sort(files.begin(), files.end(), natural_less);
   return std::make_unique<ImageSequence>(input, std::move(files));
+}
+
+bool is_image_name(const std::string& path) {
+  std::string e = fs::path(path).extension().string();
+  std::transform(e.begin(), e.end(), e.begin(), [](unsigned char c) { return std::tolower(c); });
+  return e == ".png" || e == ".tif" || e == ".tiff" || e == ".jpg" || e == ".jpeg" || e == ".bmp" ||
+         e == ".pgm" || e == ".ppm";
 }
 
 }  // namespace koi::tracking

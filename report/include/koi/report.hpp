@@ -86,4 +86,9 @@ inline constexpr const char* kIndexCsvHeader =
     "U_a_error_pct,turning_tracked_deg,turning_predicted_deg,run_folder,reason";
 IndexSummary build_index(const std::string& dir, const std::vector<IndexEntry>& entries, const std::string& command);
 
+// A CSV cell: quoted (RFC 4180) when it holds a comma, a quote or a line break.
+std::string csv_field(const std::string& s);
+// A number as a CSV cell with `precision` significant digits; empty when not finite.
+std::string csv_number(double v, int precision);
+
 }  // namespace koi::report

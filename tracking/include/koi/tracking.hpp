@@ -69,6 +69,9 @@ struct Frame {
   std::string error;
 };
 
+// The file names an image sequence is made of (png, tif, jpg, bmp, pgm, ppm; any case).
+bool is_image_name(const std::string& path);
+
 // A video file (anything OpenCV's FFmpeg backend reads) or an image sequence (a folder, or a
 // glob pattern such as "shots/*.png").
 class FrameSource {
