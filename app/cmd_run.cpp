@@ -15,8 +15,9 @@ void register_run(CLI::App& app) {
     RunOptions run;
     std::string polarity = "auto", background = "auto";
     std::vector<double> flow;
-    std::string manifest;
+    std::string manifest, only;
     int jobs = 1;
+    bool index = false, snakefile = false;
   };
   auto a = std::make_shared<Args>();
   auto* cmd = app.add_subcommand("run",
@@ -28,6 +29,9 @@ void register_run(CLI::App& app) {
   cmd->add_option("-o,--output", a->run.out_dir, "Run folder: every stage's output is kept here (a folder of videos: one run folder per video)")->required();
   cmd->add_option("--jobs", a->jobs, "A folder of videos: videos run at once (the cores split between them)")->capture_default_str()->check(CLI::Range(1, 256));
   cmd->add_option("--manifest", a->manifest, "A folder of videos: per-video options, JSON (default FOLDER/koi.videos.json if present)")->check(CLI::ExistingFile);
+  cmd->add_option("--only", a->only, "A folder of videos: run only this video of it (its file name in FOLDER), as the batch would; exits 0 once its outcome is recorded")->option_text("VIDEO");
+  cmd->add_flag("--index", a->index, "A folder of videos: only (re)build DIR/index.html and DIR/index.csv from the run folders");
+  cmd->add_flag("--snakefile", a->snakefile, "A folder of videos: only write DIR/Snakefile, the batch as a Snakemake workflow (docs/pipeline.md)");
   cmd->add_option("--fps", a->run.track.fps, "Frame rate in frames per second (overrides the container's)")->check(CLI::PositiveNumber);
   cmd->add_option("--pixels-per-metre", a->run.track.pixels_per_metre, "Image scale in pixels per metre")->check(CLI::PositiveNumber);
   cmd->add_option("--body-length", a->run.track.body_length_m, "Body length in metres (scale from the median tracked length)")->check(CLI::PositiveNumber);
@@ -53,19 +57,23 @@ void register_run(CLI::App& app) {
       vo.jobs = a->jobs;
       vo.force = a->run.force;
       vo.command_line = invocation;
+      vo.only_video = a->only;
+      vo.index_only = a->index;
+      vo.snakefile = a->snakefile;
+      if ((!a->only.empty()) + a->index + a->snakefile > 1) throw Error("--only, --index and --snakefile: choose one");
       // Every other flag given goes to each video's own koi run, as typed.
       for (const CLI::Option* opt : cmd->get_options()) {
         const std::string name = opt->get_name();
         if (opt->count() == 0 || name.empty() || name == "video" || name == "--output" || name == "--jobs" ||
-            name == "--manifest" || name == "--help")
+            name == "--manifest" || name == "--help" || name == "--only" || name == "--index" || name == "--snakefile")
           continue;
         vo.flags.push_back({name, opt->get_items_expected() == 0 ? std::vector<std::string>{} : opt->results()});
       }
       run_video_folder(vo);
       return;
     }
-    if (a->jobs != 1 || !a->manifest.empty())
-      throw Error(a->run.video + ": --jobs and --manifest are for a folder of videos, and this is not one");
+    if (a->jobs != 1 || !a->manifest.empty() || !a->only.empty() || a->index || a->snakefile)
+      throw Error(a->run.video + ": --jobs, --manifest, --only, --index and --snakefile are for a folder of videos, and this is not one");
     if (a->polarity == "dark") a->run.track.polarity = tracking::Polarity::dark_on_light;
     if (a->polarity == "light") a->run.track.polarity = tracking::Polarity::light_on_dark;
     a->run.track.background = tracking::parse_background(a->background);

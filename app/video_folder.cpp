@@ -156,6 +156,13 @@ bool finished_before(const fs::path& run_dir, const json& stamp) {
   }
 }
 
+// DIR/<name>/batch.status.json: the video's outcome, written once it has one (done or failed);
+// the file a workflow engine waits for.
+void write_status(const fs::path& run_dir, const std::string& file, const std::string& status, const std::string& reason) {
+  write_file_atomic((run_dir / "batch.status.json").string(),
+                    json{{"video", file}, {"status", status}, {"reason", reason}}.dump(2) + "\n");
+}
+
 // One video's `koi run` as a child process, its output appended to DIR/<name>/koi.log. Returns
 // its status (done, failed, not run) and a failure's reason, also kept in failed.txt; a finished
 // run gets batch.stamp.json, what it was made from.
@@ -172,6 +179,7 @@ std::pair<std::string, std::string> run_one(const std::string& koi, const VideoF
   const study::Child c = study::run_child(argv, ".", log.string());
   if (c.started && WIFEXITED(c.status) && WEXITSTATUS(c.status) == 0 && fs::exists(run_dir / "report.html")) {
     write_file_atomic((run_dir / "batch.stamp.json").string(), stamp.dump(2) + "\n");
+    write_status(run_dir, v.file, "done", "");
     return {"done", ""};
   }
   // Ctrl-C reaches the children too (one process group): they keep their finished stages and
@@ -180,7 +188,79 @@ std::pair<std::string, std::string> run_one(const std::string& koi, const VideoF
   std::string reason = c.started ? study::last_line(log, log_from) : c.error;
   if (c.started) reason += (reason.empty() ? "(" : " (") + study::describe_exit(c.status) + "; log: " + v.name + "/koi.log)";
   write_file_atomic((run_dir / "failed.txt").string(), reason + "\n");
+  write_status(run_dir, v.file, "failed", reason);
   return {"failed", reason};
+}
+
+// What a run folder says of its video: done (finished with the same stamp), failed (failed.txt),
+// else not run. The index built from this equals the one a local batch builds from its runs.
+void read_status(const fs::path& run_dir, const json& stamp, Video& v) {
+  if (finished_before(run_dir, stamp)) {
+    v.status = "done", v.reason.clear();
+  } else if (fs::exists(run_dir / "failed.txt")) {
+    std::string reason = read_file((run_dir / "failed.txt").string());
+    while (!reason.empty() && (reason.back() == '\n' || reason.back() == '\r')) reason.pop_back();
+    v.status = "failed", v.reason = reason;
+  }
+}
+
+// Threads for each video's koi run: OMP_NUM_THREADS when set, else the cores split between --jobs.
+int threads_per_video(int jobs) {
+  if (const char* env = std::getenv("OMP_NUM_THREADS")) {
+    const int n = std::atoi(env);
+    if (n > 0) return n;
+  }
+  const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
+  return static_cast<int>(std::max(1u, cores / static_cast<unsigned>(std::max(1, jobs))));
+}
+
+// A Python string literal (JSON's escapes are Python's for these characters).
+std::string py(const std::string& s) { return json(s).dump(); }
+
+// DIR/Snakefile: rule video (output <name>/batch.status.json) is `koi run FOLDER -o DIR --only
+// FILE [flags]`, rule index is `koi run FOLDER -o DIR --index [flags]`: the local batch's own
+// pieces, so the two paths build the same index.
+std::string write_video_snakefile(const VideoFolderOptions& o, const std::vector<Video>& videos, const std::string& koi) {
+  std::vector<std::string> args;
+  if (!o.manifest.empty()) args.insert(args.end(), {"--manifest", fs::absolute(o.manifest).lexically_normal().string()});
+  for (const auto& [flag, values] : o.flags) {
+    args.push_back(flag);
+    args.insert(args.end(), values.begin(), values.end());
+  }
+  std::string s =
+      "# Written by `" + o.command_line + "` (docs/pipeline.md, \"A folder of videos on Snakemake and SLURM\").\n"
+      "# One job per video (koi run FOLDER -o DIR --only VIDEO), then the index (koi run FOLDER -o DIR --index).\n"
+      "# Here: snakemake -s Snakefile --cores 2\n"
+      "# SLURM without accounting: snakemake --cluster \"sbatch -p PARTITION -c {threads}\" --jobs 8\n"
+      "# SLURM with accounting (Snakemake 7.21+): snakemake --slurm --default-resources slurm_partition=PARTITION --jobs 8\n"
+      "import shlex\n";
+  s += "KOI = " + py(koi) + "\n";
+  s += "FOLDER = " + py(fs::absolute(o.folder).lexically_normal().string()) + "\n";
+  s += "OUT = " + py(fs::absolute(o.out_dir).lexically_normal().string()) + "\n";
+  s += "THREADS = " + std::to_string(threads_per_video(o.jobs)) + "  # per video (OMP_NUM_THREADS of its koi run)\n";
+  s += "ARGS = [";
+  for (std::size_t i = 0; i < args.size(); ++i) s += (i ? ", " : "") + py(args[i]);
+  s += "]  # koi run's flags, for every video (a manifest entry's own values replace them)\n";
+  s += "VIDEOS = {  # run folder name: video file in FOLDER\n";
+  for (const Video& v : videos)
+    if (v.refused.empty()) s += "    " + py(v.name) + ": " + py(v.file) + ",\n";
+  s += "}\nFLAGS = \" \".join(shlex.quote(a) for a in ARGS)\n\n"
+       "workdir: OUT\nwildcard_constraints:\n    name=\"[^/]+\"\nlocalrules: all, index\n\n"
+       "rule all:\n    input: \"index.csv\"\n\n"
+       "rule video:\n"
+       "    output: \"{name}/batch.status.json\"\n"
+       "    threads: THREADS\n"
+       "    params: koi=KOI, folder=FOLDER, out=OUT, video=lambda w: VIDEOS[w.name], flags=FLAGS\n"
+       "    shell: \"OMP_NUM_THREADS={threads} {params.koi:q} run {params.folder:q} -o {params.out:q} "
+       "--only {params.video:q} {params.flags}\"\n\n"
+       "rule index:\n"
+       "    input: expand(\"{name}/batch.status.json\", name=VIDEOS)\n"
+       "    output: \"index.csv\", \"index.html\"\n"
+       "    params: koi=KOI, folder=FOLDER, out=OUT, flags=FLAGS\n"
+       "    shell: \"{params.koi:q} run {params.folder:q} -o {params.out:q} --index {params.flags}\"\n";
+  const std::string path = (fs::path(o.out_dir) / "Snakefile").string();
+  write_file_atomic(path, s);
+  return path;
 }
 
 }  // namespace
@@ -198,6 +278,43 @@ bool is_video_folder(const std::string& folder) {
   return videos;
 }
 
+namespace {
+
+json stamp_of(const VideoFolderOptions& o, const Video& v) {
+  return {{"video", v.file}, {"video_sha256", sha256_file(v.path.string())}, {"flags", video_flags(o, v)}};
+}
+
+void print_index(const report::IndexSummary& s, int skipped) {
+  std::printf("%d videos: %d done (%d already), %d failed, %d not run -> %s\n", s.videos, s.done, skipped, s.failed,
+              s.not_run, s.html_path.c_str());
+}
+
+std::vector<report::IndexEntry> index_entries(const std::vector<Video>& videos) {
+  std::vector<report::IndexEntry> entries;
+  for (const Video& v : videos) entries.push_back({v.file, v.refused.empty() ? v.name : "", v.status, v.reason});
+  return entries;
+}
+
+// --only FILE: one video of the batch, as the local batch would run it.
+void run_only(const VideoFolderOptions& o, std::vector<Video>& videos, const std::string& koi) {
+  auto it = std::find_if(videos.begin(), videos.end(), [&](const Video& v) { return v.file == o.only_video; });
+  if (it == videos.end()) throw Error(o.folder + ": --only " + o.only_video + ": no such video in the folder");
+  if (!it->refused.empty()) throw Error(o.folder + ": --only " + o.only_video + ": " + it->refused);
+  const fs::path run_dir = fs::path(o.out_dir) / it->name;
+  const json stamp = stamp_of(o, *it);
+  std::string status, reason;
+  if (!o.force && finished_before(run_dir, stamp)) {
+    status = "done (already)";
+    if (!fs::exists(run_dir / "batch.status.json")) write_status(run_dir, it->file, "done", "");
+  } else {
+    std::tie(status, reason) = run_one(koi, o, *it, stamp);
+  }
+  if (interrupted) throw Interrupted("interrupted; run the same command again to go on");
+  std::printf("%s: %s%s%s\n", it->file.c_str(), status.c_str(), reason.empty() ? "" : ": ", reason.c_str());
+}
+
+}  // namespace
+
 void run_video_folder(const VideoFolderOptions& o) {
   std::string manifest = o.manifest;
   if (manifest.empty() && fs::exists(fs::path(o.folder) / "koi.videos.json"))
@@ -205,7 +322,8 @@ void run_video_folder(const VideoFolderOptions& o) {
   std::vector<Video> videos = list_videos(o, manifest);
   if (videos.empty()) throw Error(o.folder + ": no videos");
   {
-    std::vector<PathArg> inputs{{"--manifest", manifest}}, outputs = outputs_in({"-o", o.out_dir}, {"index.html", "index.csv"});
+    std::vector<PathArg> inputs{{"--manifest", manifest}},
+        outputs = outputs_in({"-o", o.out_dir}, {"index.html", "index.csv", "Snakefile"});
     for (const Video& v : videos) {
       inputs.push_back({"the video " + v.file, v.path.string()});
       if (v.refused.empty()) outputs.push_back({"-o", (fs::path(o.out_dir) / v.name).string()});
@@ -217,12 +335,23 @@ void run_video_folder(const VideoFolderOptions& o) {
   std::error_code ec;
   const std::string koi = fs::read_symlink("/proc/self/exe", ec).string();
   if (ec) throw Error("cannot find the koi program's own path (/proc/self/exe: " + ec.message() + ")");
+  if (o.snakefile) {
+    const std::string path = write_video_snakefile(o, videos, koi);
+    std::printf("wrote %s (run: snakemake -s %s --cores N)\n", path.c_str(), path.c_str());
+    return;
+  }
+  if (!o.only_video.empty()) return run_only(o, videos, koi);
+  if (o.index_only) {
+    for (Video& v : videos)
+      if (!v.refused.empty()) v.status = "failed", v.reason = v.refused;
+      else read_status(fs::path(o.out_dir) / v.name, stamp_of(o, v), v);
+    print_index(report::build_index(o.out_dir, index_entries(videos), o.command_line), 0);
+    return;
+  }
   // N runs at once share the cores: each simulation's OpenMP team gets its part, unless the
   // user chose the threads.
-  if (o.jobs > 1 && !std::getenv("OMP_NUM_THREADS")) {
-    const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
-    ::setenv("OMP_NUM_THREADS", std::to_string(std::max(1u, cores / static_cast<unsigned>(o.jobs))).c_str(), 1);
-  }
+  if (o.jobs > 1 && !std::getenv("OMP_NUM_THREADS"))
+    ::setenv("OMP_NUM_THREADS", std::to_string(threads_per_video(o.jobs)).c_str(), 1);
 
   std::vector<Video*> todo;
   int skipped = 0;
@@ -235,7 +364,7 @@ void run_video_folder(const VideoFolderOptions& o) {
     }
     // What the run folder was made from: a finished run of the same video and flags is not
     // started again (koi run would skip its stages, but still rewrite run.json and the report).
-    stamps[i] = {{"video", v.file}, {"video_sha256", sha256_file(v.path.string())}, {"flags", video_flags(o, v)}};
+    stamps[i] = stamp_of(o, v);
     if (!o.force && finished_before(fs::path(o.out_dir) / v.name, stamps[i])) v.status = "done", ++skipped;
     else todo.push_back(&v);
   }
@@ -275,11 +404,8 @@ void run_video_folder(const VideoFolderOptions& o) {
   for (auto& t : pool) t.join();
   progress.finish();
 
-  std::vector<report::IndexEntry> entries;
-  for (const Video& v : videos) entries.push_back({v.file, v.refused.empty() ? v.name : "", v.status, v.reason});
-  const report::IndexSummary s = report::build_index(o.out_dir, entries, o.command_line);
-  std::printf("%d videos: %d done (%d already), %d failed, %d not run -> %s\n", s.videos, s.done, skipped, s.failed,
-              s.not_run, s.html_path.c_str());
+  const report::IndexSummary s = report::build_index(o.out_dir, index_entries(videos), o.command_line);
+  print_index(s, skipped);
   if (interrupted) throw Interrupted("interrupted; finished runs are kept in " + o.out_dir + " (run the same command again to go on)");
   if (s.failed > 0)
     throw Error(o.out_dir + ": " + std::to_string(s.failed) + " of " + std::to_string(s.videos) +

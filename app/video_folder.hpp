@@ -23,10 +23,17 @@ struct VideoFolderOptions {
   int jobs = 1;
   bool force = false;  // run every video again (and --force is passed on)
   std::string command_line;
+  // The same batch in the pieces a workflow engine runs (docs/pipeline.md, "A folder of videos on
+  // Snakemake and SLURM"): one video only (its file name in FOLDER), the index only, or
+  // DIR/Snakefile whose rules are those two commands.
+  std::string only_video;
+  bool index_only = false, snakefile = false;
 };
 
 // After DIR/index.html and index.csv are written: throws Error "DIR: N of M videos failed" when
 // any failed (each with its reason in DIR/<name>/failed.txt and the index), Interrupted on Ctrl-C.
+// --only: the video's status (done or failed) is its result, so a failure exits 0 once recorded;
+// --index: exits 0 once the index is written, whatever the videos' statuses.
 void run_video_folder(const VideoFolderOptions& options);
 
 }  // namespace koi::cli

@@ -42,3 +42,7 @@ gtest_discover_tests(koi_run_crash_tests TEST_PREFIX "app." DISCOVERY_TIMEOUT 60
 add_test(NAME app.run_folder
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_run_folder.sh $<TARGET_FILE:koi> ${CMAKE_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/run_folder)
 set_tests_properties(app.run_folder PROPERTIES TIMEOUT 300 ENVIRONMENT "OMP_WAIT_POLICY=passive")
+# The same batch through `koi run FOLDER --snakefile` and `snakemake --cores 2` (skips without snakemake).
+add_test(NAME app.run_folder_snakemake
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_run_folder_snakemake.sh $<TARGET_FILE:koi> ${CMAKE_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/run_folder_snakemake)
+set_tests_properties(app.run_folder_snakemake PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)

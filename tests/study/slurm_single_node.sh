@@ -108,3 +108,29 @@ if ! cmp "$work/local/study.csv" "$work/cluster/study.csv"; then
   exit 1
 fi
 echo "OK: $jobs SLURM jobs; study.csv through sbatch equals the local run's"
+
+# The same for a batch of koi run over a folder of videos (two rendered clips): its Snakefile
+# (koi run FOLDER -o DIR --snakefile) through sbatch gives the local batch's index.csv.
+mkdir -p "$work/videos"
+for c in ht mt; do
+  "$koi" render "$src/data/cases/$c.json" -o "$work/videos/$c.avi" --speed 0.5 --width 320 --height 160 \
+    --pixels-per-metre 2500 --noise 0.01 >/dev/null
+done
+flags=(--fps 100 --pixels-per-metre 2500 --cells-per-length 16 --jobs 2)
+"$koi" run "$work/videos" -o "$work/videos_local" "${flags[@]}" >"$work/videos_local.out"
+"$koi" run "$work/videos" -o "$work/videos_cluster" "${flags[@]}" --snakefile >/dev/null
+if ! (cd "$work/videos_cluster" && snakemake --jobs 2 --latency-wait 30 \
+        --cluster "sbatch -p koi -c {threads} -o $work/videos_cluster/slurm-%j.out" >"$work/snakemake_videos.out" 2>&1); then
+  tail -n 40 "$work/snakemake_videos.out"
+  exit 1
+fi
+video_jobs=$(ls "$work"/videos_cluster/slurm-*.out 2>/dev/null | wc -l)
+if [ "$video_jobs" -lt 2 ]; then
+  echo "FAIL: expected the two videos to run as SLURM jobs, found $video_jobs job logs"
+  exit 1
+fi
+if ! cmp "$work/videos_local/index.csv" "$work/videos_cluster/index.csv"; then
+  diff "$work/videos_local/index.csv" "$work/videos_cluster/index.csv" || true
+  exit 1
+fi
+echo "OK: $video_jobs SLURM jobs; the video batch's index.csv through sbatch equals the local run's"
