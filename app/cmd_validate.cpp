@@ -53,6 +53,11 @@ void register_validate(CLI::App& app) {
     progress->finish();
     std::string out = opts->json ? solver::to_json(r) + "\n" : solver::to_text(r);
     std::fputs(out.c_str(), stdout);
+    std::fflush(stdout);
+    // A script (or CI) must not read a failed comparison as a success: the table above says which
+    // value missed its published range.
+    if (!r.pass)
+      throw Error(opts->name + ": a computed value lies outside its published range (\"pass\": false above)");
   });
 }
 

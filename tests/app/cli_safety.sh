@@ -143,5 +143,18 @@ echo "koi simulate, SIGINT -> rc $rc: $(cat int.log)"
 [ -s int_run/checkpoint.bin ] || fail "Ctrl-C: no checkpoint written"
 grep -q "interrupted; checkpoint in int_run" int.log || fail "Ctrl-C: no message"
 
+# 8. A failed comparison is not a success: koi validate prints its table, then exits 1 naming the
+# case. The Re 100 cylinder at 8 cells/D for 5 % of its time misses the published St and C_L
+# (0.6 s); Taylor-Green at 32 cells per side for 10 % of its time holds its order (0.2 s).
+OMP_NUM_THREADS=1 "$koi" validate cylinder-re100 --resolution 8 --duration-scale 0.05 > validate_fail.txt 2> validate_fail.err
+rc=$?
+echo "koi validate cylinder-re100 --resolution 8 -> rc $rc: $(cat validate_fail.err)"
+[ "$rc" -eq 1 ] || fail "koi validate with a failed comparison: exit status $rc, expected 1"
+grep -q "FAIL after" validate_fail.txt || fail "koi validate: the table does not say FAIL"
+grep -q "cylinder-re100: a computed value lies outside its published range" validate_fail.err || fail "koi validate: no one-line error"
+OMP_NUM_THREADS=1 "$koi" validate taylor-green --resolution 32 --duration-scale 0.1 > validate_pass.txt 2>&1
+rc=$?
+[ "$rc" -eq 0 ] && grep -q "PASS after" validate_pass.txt || fail "koi validate taylor-green: exit status $rc on a passing comparison"
+
 [ "$status" -eq 0 ] && echo "all safety probes passed"
 exit $status
