@@ -14,6 +14,7 @@ namespace {
 struct FitArgs {
   std::string input, output, manifest, width_profile, loss = "huber", mode = "auto", bouts = "all";
   double X0 = -1.0, px_per_m = 0.0, units_per_m = 0.0;
+  std::vector<double> flow;  // --flow-velocity VX VY, image axes
   int threads = 0, points = 0;
   bool force = false;
   fit::ReadOptions read;
@@ -86,6 +87,10 @@ void run_fit(FitArgs& a) {
   if (a.px_per_m > 0) a.read.metres_per_unit = 1.0 / a.px_per_m;
   if (a.units_per_m > 0) a.read.metres_per_unit = 1.0 / a.units_per_m;
   if (!a.width_profile.empty()) a.fit.body.shape = fit::read_width_profile(a.width_profile);
+  if (a.flow.size() == 2) {
+    a.fit.flow_velocity_m_s = Vec2(a.flow[0], 0.0 - a.flow[1]);  // image y is down, the fit's world y up
+    fit::check_flow_velocity(*a.fit.flow_velocity_m_s, "--flow-velocity");
+  }
   const bool batch = !a.manifest.empty() || (!a.input.empty() && std::filesystem::is_directory(a.input));
   if (batch) fit_batch(a);
   else fit_one(a);
@@ -143,6 +148,10 @@ void register_fit(CLI::App& app) {
       ->capture_default_str()->check(CLI::PositiveNumber);
   cmd->add_option("--starts", a->fit.starts, "Multi-start candidates against local minima")->capture_default_str()
       ->check(CLI::Range(1, 30));
+  cmd->add_option("--flow-velocity", a->flow,
+                  "Flume: the water's velocity VX VY in m/s, image axes (x right, y down; where the water goes);\n"
+                  "whole-body speeds become speeds through the water (needs a scale: --px-per-m or --length-m)")
+      ->expected(2);
   cmd->add_option("--width-profile", a->width_profile,
                   "Body width CSV for the c.m. weighting: s_L,half_width_L rows, or one full width (L) per midline point")
       ->check(CLI::ExistingFile);

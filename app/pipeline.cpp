@@ -131,13 +131,7 @@ Bouts segment_phase(const RunOptions& o, const fs::path& dir, const fs::path& mi
   bouts.midlines_sha = sha256_file(midlines.string());
   bouts.rec = fit::read_recording(midlines.string());
   fit::Recording& rec = bouts.rec;
-  if (o.flow_velocity_m_s) {
-    if (!(rec.metres_per_unit > 0)) throw Error(midlines.string() + ": --flow-velocity needs a scale in metres");
-    for (std::size_t f = 0; f < rec.points.size(); ++f) {
-      Vec2 shift = -(*o.flow_velocity_m_s) * (rec.time_s[f] - rec.time_s.front()) / rec.metres_per_unit;
-      for (auto& p : rec.points[f]) p += shift;
-    }
-  }
+  bouts.fit_options.flow_velocity_m_s = o.flow_velocity_m_s;  // the fit takes positions relative to the water
   if (sim_body) {
     // The tracked c.m. the prediction starts from and is compared with is that of the body
     // the simulation swims, not of the noisy measured widths.

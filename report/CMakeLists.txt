@@ -6,6 +6,7 @@ add_library(koi_report
   src/figures.cpp
   src/ensemble_view.cpp
   src/html.cpp
+  src/fit_notes.cpp
   src/uncertainty_view.cpp
   src/report.cpp
   src/index.cpp)

@@ -2,6 +2,10 @@
 // core, and a 200-bout batch on all cores. Goal (issue 4): under 0.2 s per bout on one core.
 #include <benchmark/benchmark.h>
 
+#include <chrono>
+#include <ctime>
+#include <filesystem>
+#include <fstream>
 #include <thread>
 
 #include "synth.hpp"
@@ -63,6 +67,60 @@ void BM_Batch200(benchmark::State& state) {
   std::filesystem::remove_all(dir);
 }
 BENCHMARK(BM_Batch200)->Arg(2)->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
+
+// What a lab's folder holds (issue 22): every file of ../shared/data/real/trackers in its native
+// format (DeepLabCut CSV and HDF5, SLEAP CSV, HDF5 and .slp), each with the settings a manifest
+// gives it, fitted as one batch on two threads with every burst a bout. Skipped when the folder
+// is absent. Counters: bouts (summary.csv rows), wall and CPU seconds per bout.
+void BM_RealTrackerBatch(benchmark::State& state) {
+  const std::string root = std::string(KOI_SHARED_DATA_DIR) + "/trackers/";
+  if (!std::filesystem::exists(root + "prickleback_sleap.csv")) {
+    state.SkipWithError((root + " not found (real data are not in the repository)").c_str());
+    return;
+  }
+  const std::string dir = test::temp_dir("bench_trackers");
+  const std::string flume_parts = R"("parts": ["snout", "hyoid", "pelvic_fin_base", "anus", "peduncle", "dorsal_caudal"])";
+  std::string manifest = "[";
+  for (const char* f : {"01101", "01105", "01108", "01109", "01110", "01128"})
+    manifest += std::string(R"({"bout": "larva)") + f + R"(", "input": ")" + root + "deepdanio_larvae/" + f +
+                R"(.csv", "fps": 1000, "px_per_m": 45400}, )";
+  manifest += R"({"bout": "prickleback", "input": ")" + root + R"(prickleback_sleap.csv", "fps": 60, "length_m": 0.1}, )";
+  manifest += R"({"bout": "flume060", "input": ")" + root + R"(zebrafish_flume_060rpm.analysis.csv", "fps": 50, "length_m": 0.03, )" +
+              flume_parts + "}, ";
+  manifest += R"({"bout": "flume030", "input": ")" + root +
+              R"(zebrafish_flume_030rpm.analysis.csv", "fps": 50, "length_m": 0.03, "parts": ["snout", "hyoid", "pelvic_fin_base", "anus", "peduncle"]}, )";
+  manifest += R"({"bout": "mouse_h5", "input": ")" + root + R"(mouse_openfield_CollectedData.h5", "fps": 30}, )";
+  manifest += R"({"bout": "mouse_csv", "input": ")" + root + R"(mouse_openfield_CollectedData.csv", "fps": 30}, )";
+  manifest += R"({"bout": "flies_h5", "input": ")" + root + R"(flies.analysis.h5", "fps": 30, "track": 0}, )";
+  manifest += R"({"bout": "flies_slp", "input": ")" + root + R"(flies_clip.predictions.slp", "fps": 30, "track": 0}])";
+  write_file_atomic(dir + "/bouts.json", manifest);
+  const auto jobs = fit::read_manifest(dir + "/bouts.json");
+  int bouts = 0;
+  double wall_s = 0.0, cpu_s = 0.0;
+  for (auto _ : state) {
+    // Process CPU time, the pool's threads included (the benchmark's own CPU time is its thread's).
+    const std::clock_t c0 = std::clock();
+    const auto t0 = std::chrono::steady_clock::now();
+    fit::BatchOptions o;
+    o.out_dir = dir + "/out";
+    o.force = true;
+    o.threads = static_cast<int>(state.range(0));
+    fit::run_batch(jobs, o);
+    wall_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    cpu_s += static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
+    bouts = -1;
+    std::ifstream in(o.out_dir + "/summary.csv");
+    for (std::string line; std::getline(in, line);) ++bouts;
+  }
+  state.counters["bouts"] = bouts;
+  const double n = static_cast<double>(state.iterations()) * bouts;
+  state.counters["wall_s_per_bout"] = wall_s / n;
+  state.counters["cpu_s_per_bout"] = cpu_s / n;
+  if (state.range(1)) std::filesystem::copy_file(dir + "/out/summary.csv", "real_trackers_summary.csv",
+                                                 std::filesystem::copy_options::overwrite_existing);
+  std::filesystem::remove_all(dir);
+}
+BENCHMARK(BM_RealTrackerBatch)->Args({2, 1})->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
 
 }  // namespace
 

@@ -54,11 +54,13 @@ std::string fmt(const json& v) {
 
 std::string summary_row(const BatchOptions& o, const BoutJob& job) {
   std::string row = csv_safe(job.bout) + ",";
-  // Columns after mean_speed_L_per_s: status_reason, input, format, spectrum_T_s.
-  auto tail = [&](const std::string& reason, const std::string& format, const std::string& spectrum) {
+  // Columns after mean_speed_L_per_s: status_reason, input, format, spectrum_T_s, flow_speed_m_s.
+  auto tail = [&](const std::string& reason, const std::string& format, const std::string& spectrum,
+                  const std::string& flow_speed = "") {
     // (A stream: "," + std::string trips GCC 12's false -Wrestrict, PR 105329.)
     std::ostringstream out;
-    out << ',' << csv_safe(reason) << ',' << csv_safe(job.input) << ',' << csv_safe(format) << ',' << spectrum;
+    out << ',' << csv_safe(reason) << ',' << csv_safe(job.input) << ',' << csv_safe(format) << ',' << spectrum << ','
+        << flow_speed;
     return out.str();
   };
   const std::string empty_values = ",,,,,,,,,,,,";  // mode .. mean_speed_L_per_s
@@ -77,7 +79,13 @@ std::string summary_row(const BatchOptions& o, const BoutJob& job) {
       row += fmt(f["residuals"]["rms_L"]) + "," + fmt(f["whole_body"]["turning_deg"]) + "," +
              fmt(f["whole_body"]["mean_speed_L_per_s"]);
       const json input = f.value("input", json::object());
-      return row + tail(reasons, input.value("format", ""), fmt(f.value("spectrum_T_s", json())));
+      // The speed of the water the whole-body speeds are relative to; empty: over the ground.
+      const json flow = f.value("flow_velocity_m_s", json());
+      const std::string flow_speed =
+          flow.is_array() && flow.size() == 2 && flow[0].is_number() && flow[1].is_number()
+              ? fmt(std::hypot(flow[0].get<double>(), flow[1].get<double>()))
+              : std::string();
+      return row + tail(reasons, input.value("format", ""), fmt(f.value("spectrum_T_s", json())), flow_speed);
     }
     if (fs::exists(failed_path(o, job))) {
       json j = json::parse(read_file(failed_path(o, job)));
@@ -132,6 +140,14 @@ std::vector<BoutJob> read_manifest(const std::string& path) {
       }
       if (!b.mode.empty() && b.mode != "auto" && b.mode != "cruise" && b.mode != "burst")
         throw FitError(path + ": entry " + std::to_string(i) + ": mode must be auto, cruise or burst");
+      if (e.contains("flow_velocity_m_s")) {
+        // As koi fit's --flow-velocity and koi run's manifest: [VX, VY] in m/s, image axes (y down).
+        const json& v = e["flow_velocity_m_s"];
+        if (!v.is_array() || v.size() != 2 || !v[0].is_number() || !v[1].is_number())
+          throw FitError(path + ": entry " + std::to_string(i) + ": \"flow_velocity_m_s\" must be [VX, VY] in m/s");
+        b.flow_velocity_m_s = Vec2(v[0].get<double>(), 0.0 - v[1].get<double>());
+        check_flow_velocity(*b.flow_velocity_m_s, path + ": entry " + std::to_string(i));
+      }
     } else {
       throw FitError(path + ": entry " + std::to_string(i) + " is neither a path nor {\"bout\", \"input\"}");
     }
@@ -205,6 +221,7 @@ BatchReport run_batch(const std::vector<BoutJob>& jobs, const BatchOptions& o) {
           if (!job.parts.empty()) read.parts = job.parts;
           if (!job.track.empty()) read.track = job.track;
           if (!job.mode.empty()) fit.mode = job.mode;
+          if (job.flow_velocity_m_s) fit.flow_velocity_m_s = job.flow_velocity_m_s;
           Recording rec = read_recording(job.input, read);
           // The later bursts first and the first bout's file last: that file marks the
           // recording done for a re-run, so a kill mid-recording redoes all of it.

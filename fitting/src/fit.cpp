@@ -46,10 +46,25 @@ struct BoutData {
   Segmentation seg;
 };
 
+// A flume: every position relative to the water, which moves by flow · (t - t0). Each frame's
+// placement is free in the fit, so Eq. (1)'s parameters do not change; what changes is every
+// whole-body velocity, speed and distance, and the burst speeds, now through the water.
+void subtract_flow(const Recording& rec, const Vec2& flow_m_s, Midlines& m) {
+  check_flow_velocity(flow_m_s, rec.source + ": --flow-velocity");
+  if (!(m.length_m > 0))
+    throw FitError(rec.source + ": --flow-velocity needs the body length in metres: give --px-per-m or --length-m");
+  const Vec2 flow_L_per_s = flow_m_s / m.length_m;
+  for (std::size_t f = 0; f < m.points_L.size(); ++f) {
+    const Vec2 shift = -flow_L_per_s * (m.time_s[f] - m.time_s.front());
+    for (auto& p : m.points_L[f]) p += shift;
+  }
+}
+
 BoutData bout_data(const Recording& rec, const FitOptions& opt) {
   BoutData d;
   d.m = normalize(rec, opt.length_m);
   if (d.m.X_L.size() > 64) throw FitError(rec.source + ": more than 64 points per midline");
+  if (opt.flow_velocity_m_s) subtract_flow(rec, *opt.flow_velocity_m_s, d.m);
   WholeBodyOptions bopt = opt.body;
   if (bopt.recording_widths && !rec.half_width_units.empty() && bopt.shape.kind == BodyShape::Kind::naca) {
     bopt.shape.kind = BodyShape::Kind::table;
@@ -75,6 +90,40 @@ void describe_recording(const Recording& rec, const BoutData& data, FitResult& r
   res.length_m = data.m.length_m;
   res.length_units = data.m.length_units;
   res.shape = data.shape;
+}
+
+// A cruise in a flow tank: ask for the flow when the fish holds station over the ground, and
+// question the one given when the fish still holds station, or swims tail first, through the water.
+void flow_warnings(const Bout& b, const FitOptions& opt, FitResult& res) {
+  const WholeBody& w = res.body;
+  const double duration = b.win_b - b.win_a;
+  res.holds_station = holds_station(w.net_displacement_L, duration, res.model.lambda_L / res.model.T_s);
+  char line[400];
+  const double net_speed = w.net_displacement_L / std::max(duration, 1e-12);
+  if (res.holds_station) {
+    std::snprintf(line, sizeof line,
+                  "the fish holds station (net speed %.3g L/s against a body wave of %.3g L/s): %s",
+                  net_speed, res.model.lambda_L / res.model.T_s,
+                  opt.flow_velocity_m_s
+                      ? "through the water too, with the flow velocity given: check its size and units (m/s)"
+                      : "in a flow tank its speed through the water is the flow's, which the video does not show; "
+                        "give the water's velocity with --flow-velocity VX VY (m/s, image axes: x right, y down); "
+                        "whole-body speeds here are over the ground");
+    res.warnings.push_back(line);
+  }
+  if (!opt.flow_velocity_m_s || res.holds_station) return;
+  // Through the water a swimmer moves head first: the net displacement against the mean heading.
+  int a = -1, z = -1;
+  Vec2 heading(0, 0);
+  for (std::size_t f = 0; f < w.time_s.size(); ++f) {
+    if (!w.valid[f] || !std::isfinite(w.heading_rad[f]) || w.time_s[f] < b.win_a || w.time_s[f] > b.win_b) continue;
+    if (a < 0) a = static_cast<int>(f);
+    z = static_cast<int>(f);
+    heading += Vec2(std::cos(w.heading_rad[f]), std::sin(w.heading_rad[f]));
+  }
+  if (a >= 0 && (w.cm_L[z] - w.cm_L[a]).dot(heading) < 0)
+    res.warnings.push_back("through the water the fish moves tail first: is the sign of --flow-velocity right? "
+                           "(VX VY is where the water goes, image axes: x right, y down)");
 }
 
 // The frames the fit sees: the chosen burst's, from half-way through the coast before it to
@@ -336,14 +385,7 @@ void describe_case(const Bout& b, const Params& p, const FitOptions& opt, FitRes
   }
   // A fish that holds station (a flow tank) swims against water the video does not show: its
   // ground speed is not its swimming speed.
-  if (b.cruise && res.frames > 1) {
-    const double net_speed = res.body.net_displacement_L / std::max(b.win_b - b.win_a, 1e-12);
-    const double wave_speed = mod.lambda_L / mod.T_s;
-    if (net_speed < 0.1 * wave_speed)
-      res.warnings.push_back("the fish holds station (net speed " + std::to_string(net_speed) + " L/s against a body wave of " +
-                             std::to_string(wave_speed) + " L/s): in a flow tank its speed through the water is the flow's, which "
-                             "the video does not show; whole-body speeds here are over the ground");
-  }
+  if (b.cruise && res.frames > 1) flow_warnings(b, opt, res);
 }
 
 // The evidence against taking the numbers at face value (status.cpp weighs it).
@@ -378,6 +420,7 @@ FitResult fit_recording(const Recording& rec, const FitOptions& opt) {
   FitResult res;
   BoutData data = bout_data(rec, opt);
   describe_recording(rec, data, res);
+  res.flow_velocity_m_s = opt.flow_velocity_m_s;
   res.body = std::move(data.body);
   res.segmentation = std::move(data.seg);
   Bout bout = prepare_bout(rec, opt, data.m, data.hf, res);

@@ -21,6 +21,10 @@ json list(const std::vector<double>& v) {
   for (double x : v) a.push_back(num(x));
   return a;
 }
+// World axes (y up), those of whole_body's positions and velocities; null in still water.
+json flow_json(const FitResult& r) {
+  return r.flow_velocity_m_s ? json::array({r.flow_velocity_m_s->x(), r.flow_velocity_m_s->y()}) : json(nullptr);
+}
 json station_weights_json(const FitResult& r) {
   json a = json::array();
   for (const auto& [X, w] : r.station_weights) a.push_back({{"X_L", X}, {"weight", w}});
@@ -58,6 +62,7 @@ json fit_json(const FitResult& r) {
       {"input", {{"format", r.format}, {"parts", r.parts}, {"parts_from", r.parts_source}, {"track", r.track}}},
       {"mode", r.mode},
       {"time_origin_s", r.time_origin_s},
+      {"flow_velocity_m_s", flow_json(r)},
       {"window_s", {r.window_start_s, r.window_end_s}},
       {"length_units", r.length_units},
       {"parameters", params},
@@ -70,7 +75,8 @@ json fit_json(const FitResult& r) {
       {"segmentation", {{"mode", r.segmentation.mode}, {"threshold_L_per_s", r.segmentation.threshold_L}, {"bursts", bursts}}},
       {"whole_body",
        {{"turning_deg", w.turning_deg}, {"distance_L", w.distance_L}, {"net_displacement_L", w.net_displacement_L},
-        {"mean_speed_L_per_s", w.mean_speed_L_per_s}, {"savitzky_golay", {{"window_frames", w.sg_window}, {"order", w.sg_order}}},
+        {"mean_speed_L_per_s", w.mean_speed_L_per_s}, {"relative_to", r.flow_velocity_m_s ? "water" : "ground"},
+        {"holds_station", r.holds_station}, {"savitzky_golay", {{"window_frames", w.sg_window}, {"order", w.sg_order}}},
         {"time_s", list(w.time_s)}, {"cm_L", vec2_list(w.cm_L)}, {"heading_rad", list(w.heading_rad)},
         {"velocity_L_per_s", vec2_list(w.velocity_L_per_s)}, {"acceleration_L_per_s2", vec2_list(w.acceleration_L_per_s2)},
         {"speed_L_per_s", list(w.speed_L_per_s)}}},
@@ -90,6 +96,7 @@ Case to_case(const FitResult& r) {
   c.provenance = {{"fitted_by", "koi fit (Eq. 1, Ceres)"},
                   {"source", r.source},
                   {"time_origin_s", r.time_origin_s},
+                  {"flow_velocity_m_s", flow_json(r)},
                   {"note", "kinematics fitted to digitized midlines; t = 0 at the burst onset (cruise: first frame)"}};
   c.extra["fit"] = fit_json(r);
   return c;

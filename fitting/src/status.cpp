@@ -111,3 +111,24 @@ void assess_status(FitResult& r, const FitEvidence& e) {
 }
 
 }  // namespace koi::fit::detail
+
+namespace koi::fit {
+
+void check_flow_velocity(const Vec2& flow_m_s, const std::string& where) {
+  // The fastest water tunnels used for fish run at a few m/s (tuna and sharks, about 3 m/s);
+  // 10 m/s is a unit slip (mm/s or cm/s given as m/s), not a flume.
+  if (!std::isfinite(flow_m_s.x()) || !std::isfinite(flow_m_s.y()))
+    throw FitError(where + ": the flow velocity must be two finite numbers in m/s");
+  if (flow_m_s.norm() > 10.0)
+    throw FitError(where + ": a flow of " + detail::fmt("%.3g", flow_m_s.norm()) +
+                   " m/s is faster than any flume (at most 10 m/s): give VX VY in metres per second");
+}
+
+bool holds_station(double net_displacement_L, double duration_s, double wave_speed_L_per_s) {
+  // A fish swimming freely travels a good part of its body wave's speed (the slip ratio
+  // U T / lambda, typically above one half in steady swimming); a tenth is a fish that holds
+  // its place against the water or the tank.
+  return duration_s > 0 && net_displacement_L < 0.1 * wave_speed_L_per_s * duration_s;
+}
+
+}  // namespace koi::fit

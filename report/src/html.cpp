@@ -103,6 +103,7 @@ void parameter_table(std::ostringstream& h, const Bout& b) {
     if (b.fit_status != "ok") h << ". Treat the parameters above, and the simulation driven by them, with caution.";
     h << "</p>\n";
   }
+  fit_notes_html(h, b);
 }
 
 void metrics_list(std::ostringstream& h, const BoutRow& r, const Discretization& d) {

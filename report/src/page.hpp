@@ -43,6 +43,10 @@ std::string html_page(const Run& run, const std::vector<BoutRow>& rows,
 std::string fmt(double v, int precision = 3);  // "n/a" for NaN
 extern const char* const kPageStyle;  // the pages' inline CSS (run report and batch index)
 
+// The fit's warnings, and the request for --flow-velocity when the fish holds station
+// (fit_notes.cpp).
+void fit_notes_html(std::ostringstream& h, const Bout& b);
+
 // A bout's discretization uncertainty from sim/verification.json (uncertainty_view.cpp).
 struct VerifiedQuantity {
   double value = kNaN, band_abs = kNaN, phi_ext = kNaN, p = kNaN;  // fine-grid value ± band_abs

@@ -1,5 +1,5 @@
 set(KOI_FITTING_TEST_SOURCES test_model.cpp test_costs.cpp test_fit.cpp test_inputs.cpp test_batch.cpp test_real.cpp
-    test_trackers.cpp test_bout_kinematics.cpp)
+    test_trackers.cpp test_bout_kinematics.cpp test_flow.cpp)
 add_executable(koi_fitting_tests ${KOI_FITTING_TEST_SOURCES})
 # The 20-seed coverage statistics and the 200-bout batch: minutes, so CTest label "heavy".
 add_executable(koi_fitting_heavy_tests test_fit.cpp test_batch.cpp)

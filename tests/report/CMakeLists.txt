@@ -1,5 +1,5 @@
 add_executable(koi_report_tests test_metrics.cpp test_plot.cpp test_report.cpp test_uncertainty_view.cpp
-               test_ensemble_view.cpp)
+               test_ensemble_view.cpp test_fit_notes.cpp)
 target_link_libraries(koi_report_tests PRIVATE koi_report koi_kinematics opencv_imgcodecs opencv_imgproc GTest::gtest_main)
 gtest_discover_tests(koi_report_tests TEST_PREFIX "report." DISCOVERY_TIMEOUT 60)
 

@@ -163,8 +163,22 @@ struct FitOptions {
   int max_iterations = 100;         // Ceres iterations of the joint fit
   bool station_weights = true;      // down-weight stations much noisier than the rest (docs)
   double length_m = 0.0;            // override L in metres
+  // A flume's water velocity, m/s, in the recording's world axes (y up; koi fit's and koi run's
+  // --flow-velocity take image axes and flip y). Every position is taken relative to the water
+  // before anything else, so whole-body velocities, speeds and distances are through the water:
+  // v_water = v_ground - flow. Needs L in metres (a scale or length_m). Checked by
+  // check_flow_velocity.
+  std::optional<Vec2> flow_velocity_m_s;
   WholeBodyOptions body;
 };
+
+// Refuses a flow velocity that is not finite or faster than any flume (10 m/s), with a one-line
+// FitError that starts with `where`.
+void check_flow_velocity(const Vec2& flow_m_s, const std::string& where);
+// The one station-holding rule: a cruising fish whose c.m. travels less than a tenth of what its
+// body wave travels (net displacement over the window < 0.1 (lambda / T) duration) holds station,
+// which in a flow tank means it swims at the flow's speed through the water.
+bool holds_station(double net_displacement_L, double duration_s, double wave_speed_L_per_s);
 
 struct Parameter {
   std::string name;                 // A_max_L, lambda_L, T_s, phi0_rad, ...
@@ -199,7 +213,9 @@ struct FitResult {
   int frames = 0, points = 0, iterations = 0, start_used = 0;
   double cost = 0.0;
   Segmentation segmentation;
-  WholeBody body;
+  WholeBody body;                   // through the water when flow_velocity_m_s is set
+  std::optional<Vec2> flow_velocity_m_s;  // FitOptions::flow_velocity_m_s (world axes, y up)
+  bool holds_station = false;       // holds_station() on the cruise's window, in body's frame
   std::vector<std::string> warnings;
   const Parameter* find(const std::string& name) const;
 };
@@ -226,6 +242,7 @@ struct BoutJob {
   double fps = 0.0, px_per_m = 0.0, length_m = 0.0;
   std::vector<std::string> parts;
   std::string track, mode;
+  std::optional<Vec2> flow_velocity_m_s;  // world axes (y up); the manifest gives image axes
 };
 std::vector<BoutJob> read_manifest(const std::string& path);  // JSON list (docs/fitting.md)
 std::vector<BoutJob> scan_folder(const std::string& dir);
@@ -250,6 +267,6 @@ BatchReport run_batch(const std::vector<BoutJob>& jobs, const BatchOptions& opti
 
 inline constexpr const char* kSummaryHeader =
     "bout,status,mode,A_max_L,A_max_se,lambda_L,lambda_se,T_s,T_se,phi0_rad,phi0_se,X0_L,"
-    "rms_residual_L,turning_deg,mean_speed_L_per_s,status_reason,input,format,spectrum_T_s";
+    "rms_residual_L,turning_deg,mean_speed_L_per_s,status_reason,input,format,spectrum_T_s,flow_speed_m_s";
 
 }  // namespace koi::fit
