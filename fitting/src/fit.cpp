@@ -126,6 +126,25 @@ void flow_warnings(const Bout& b, const FitOptions& opt, FitResult& res) {
                            "(VX VY is where the water goes, image axes: x right, y down)");
 }
 
+// A coast the tail was mostly not seen in (a tracker that lost the caudal fin) may be strokes
+// out of view: the segmentation cannot tell such a recording from burst-and-coast swimming.
+void warn_unseen_coasts(const Midlines& m, const Segmentation& seg, FitResult& res) {
+  for (std::size_t i = 0; i < seg.bursts.size(); ++i) {
+    const double from = seg.bursts[i].end_s, to = from + seg.bursts[i].coast_s;
+    double unseen = 0.0;
+    for (std::size_t f = 1; f < m.time_s.size(); ++f)
+      if (m.time_s[f] > from && m.time_s[f] <= to && !std::isfinite(seg.activity_L[f])) unseen += m.time_s[f] - m.time_s[f - 1];
+    if (unseen > 0.0 && unseen > 0.5 * seg.bursts[i].coast_s) {
+      char line[400];
+      std::snprintf(line, sizeof line,
+                    "the tail is not seen for %.3g s of the %.3g s coast after the burst ending at %.3g s: strokes out "
+                    "of view cannot be told from a coast here; if the fish swam steadily, fit with --mode cruise",
+                    unseen, seg.bursts[i].coast_s, from);
+      res.warnings.push_back(line);
+    }
+  }
+}
+
 // The frames the fit sees: the chosen burst's, from half-way through the coast before it to
 // half-way through the coast after it (the whole record when cruising), each with its valid
 // points and its placement as the data's head frame shows it. Refuses what cannot be fitted: too
@@ -155,6 +174,7 @@ Bout prepare_bout(const Recording& rec, const FitOptions& opt, const Midlines& m
   if (strokes < 1)
     throw FitError(rec.source + ": bout too short to fit: no complete tail stroke (less than half a beat)");
   res.mode = b.cruise ? "cruise" : b.burst->mode;
+  if (!b.cruise) warn_unseen_coasts(m, seg, res);
   res.window_start_s = b.win_a;
   res.window_end_s = b.win_b;
 

@@ -112,6 +112,87 @@ std::optional<Burst> burst_of(const std::vector<Run>& g, const std::vector<doubl
   return b;
 }
 
+// Time the tail was seen between two frames (a NaN activity: not seen).
+struct Seen {
+  const std::vector<double>& t;
+  std::vector<double> unseen_s;  // time up to each frame spent in unseen frames
+  Seen(const std::vector<double>& time_s, const std::vector<double>& activity) : t(time_s), unseen_s(time_s.size(), 0.0) {
+    for (std::size_t f = 1; f < t.size(); ++f)
+      unseen_s[f] = unseen_s[f - 1] + (std::isfinite(activity[f]) ? 0.0 : t[f] - t[f - 1]);
+  }
+  double between(std::size_t a, std::size_t b) const { return (t[b] - t[a]) - (unseen_s[b] - unseen_s[a]); }
+  std::size_t frame_at(double time) const {
+    return std::min<std::size_t>(std::lower_bound(t.begin(), t.end(), time) - t.begin(), t.size() - 1);
+  }
+  double between_times(double ta, double tb) const { return between(frame_at(ta), frame_at(tb)); }
+};
+
+// Runs joined across gaps (seen time) up to `bridge`, or up to `reversal` where the tail turns.
+std::vector<std::vector<Run>> group_runs(const std::vector<Run>& runs, const Seen& seen, double bridge, double reversal) {
+  std::vector<std::vector<Run>> groups;
+  for (const auto& r : runs) {
+    if (!groups.empty() &&
+        seen.between(groups.back().back().b, r.a) <= (r.sign != groups.back().back().sign ? reversal : bridge))
+      groups.back().push_back(r);
+    else
+      groups.push_back({r});
+  }
+  return groups;
+}
+
+// The bursts of the groups: blips dropped, each with its coast and speeds, and only those at
+// least 40 % as strong as the strongest (noise makes weak blips).
+std::vector<Burst> bursts_of_groups(const std::vector<std::vector<Run>>& groups, const std::vector<double>& tail,
+                                    const Segmentation& seg, double period, const Midlines& m, const WholeBody& body) {
+  const std::size_t frames = m.time_s.size();
+  // Tail position at rest: the median over the frames outside every burst.
+  std::vector<bool> in_burst(frames, false);
+  for (const auto& g : groups)
+    for (std::size_t f = g.front().a; f <= g.back().b; ++f) in_burst[f] = true;
+  std::vector<double> rest;
+  for (std::size_t f = 0; f < frames; ++f)
+    if (!in_burst[f] && std::isfinite(tail[f])) rest.push_back(tail[f]);
+  double baseline = rest.size() >= 3 ? percentile(rest, 0.5) : percentile(tail, 0.5);
+  std::vector<Burst> bursts;
+  for (const auto& g : groups)
+    if (const auto b = burst_of(g, tail, baseline, seg.activity_L, seg.threshold_L, period, m)) bursts.push_back(*b);
+  for (Burst& b : bursts) {
+    b.speed_start_L_per_s = interpolate(body.time_s, body.speed_L_per_s, b.start_s);
+    b.speed_end_L_per_s = interpolate(body.time_s, body.speed_L_per_s, b.end_s);
+  }
+  std::vector<double> peaks;
+  for (const auto& b : bursts) {
+    double top = 0.0;
+    for (std::size_t f = 0; f < frames; ++f)
+      if (m.time_s[f] >= b.start_s && m.time_s[f] <= b.end_s) top = std::max(top, seg.activity_L[f]);
+    peaks.push_back(top);
+  }
+  double strongest = peaks.empty() ? 0.0 : *std::max_element(peaks.begin(), peaks.end());
+  std::vector<Burst> kept;
+  for (std::size_t i = 0; i < bursts.size(); ++i)
+    if (peaks[i] >= 0.4 * strongest) kept.push_back(bursts[i]);
+  for (std::size_t i = 0; i < kept.size(); ++i) {
+    Burst& b = kept[i];
+    double next = i + 1 < kept.size() ? kept[i + 1].start_s : m.time_s.back();
+    b.coast_s = std::max(0.0, next - b.end_s);
+    b.speed_coast_end_L_per_s = interpolate(body.time_s, body.speed_L_per_s, next);
+  }
+  return kept;
+}
+
+// Cruising: tail activity over (nearly) the whole recording with no coast longer than a stroke,
+// both in the time the tail was seen.
+bool is_cruise(const std::vector<Burst>& bursts, const Seen& seen, double stroke, const Midlines& m) {
+  const double seen_span = seen.between(0, m.time_s.size() - 1);
+  double active = 0, longest_coast = seen.between_times(m.time_s.front(), bursts.front().start_s);
+  for (std::size_t i = 0; i < bursts.size(); ++i) {
+    active += seen.between_times(bursts[i].start_s, bursts[i].end_s);
+    const double next = i + 1 < bursts.size() ? bursts[i + 1].start_s : m.time_s.back();
+    longest_coast = std::max(longest_coast, seen.between_times(bursts[i].end_s, next));
+  }
+  return active >= 0.8 * seen_span && longest_coast <= std::max(2 * stroke, 0.1 * seen_span);
+}
+
 }  // namespace
 
 Segmentation segment(const Midlines& m, const HeadFrame& hf, const WholeBody& body) {
@@ -155,67 +236,41 @@ Segmentation segment(const Midlines& m, const HeadFrame& hf, const WholeBody& bo
     seg.mode = "none";
     return seg;
   }
-  // Bridge gaps shorter than half the median stroke (the dip as the tail reverses).
+  // Frames where the tail is not seen (a tracker that lost the caudal fin, an animal out of view)
+  // are no evidence of a coast: gaps and coasts count only the time the tail was seen.
+  Seen seen(m.time_s, seg.activity_L);
   std::vector<double> lengths;
   for (const auto& r : runs) lengths.push_back(m.time_s[r.b] - m.time_s[r.a]);
-  double stroke = percentile(lengths, 0.5);
-  double bridge = std::max({0.5 * stroke, 2.5 * dt, std::isfinite(period) ? 0.2 * period : 0.0});
-  std::vector<std::vector<Run>> groups;
-  std::vector<bool> in_burst(frames, false);
-  for (const auto& r : runs) {
-    if (!groups.empty() && m.time_s[r.a] - m.time_s[groups.back().back().b] <= bridge)
-      groups.back().push_back(r);
-    else
-      groups.push_back({r});
-  }
-  // Tail position at rest: the median over the frames outside every burst.
-  for (const auto& g : groups)
-    for (std::size_t f = g.front().a; f <= g.back().b; ++f) in_burst[f] = true;
-  std::vector<double> rest;
-  for (std::size_t f = 0; f < frames; ++f)
-    if (!in_burst[f] && std::isfinite(tail[f])) rest.push_back(tail[f]);
-  double baseline = rest.size() >= 3 ? percentile(rest, 0.5) : percentile(tail, 0.5);
-  for (const auto& g : groups)
-    if (const auto b = burst_of(g, tail, baseline, seg.activity_L, seg.threshold_L, period, m)) seg.bursts.push_back(*b);
-  for (std::size_t i = 0; i < seg.bursts.size(); ++i) {
-    Burst& b = seg.bursts[i];
-    double next = i + 1 < seg.bursts.size() ? seg.bursts[i + 1].start_s : m.time_s.back();
-    b.coast_s = std::max(0.0, next - b.end_s);
-    b.speed_start_L_per_s = interpolate(body.time_s, body.speed_L_per_s, b.start_s);
-    b.speed_end_L_per_s = interpolate(body.time_s, body.speed_L_per_s, b.end_s);
-    b.speed_coast_end_L_per_s = interpolate(body.time_s, body.speed_L_per_s, next);
-  }
-  // Keep bursts at least 40 % as strong as the strongest (noise makes weak blips).
-  std::vector<double> peaks;
-  for (const auto& b : seg.bursts) {
-    double top = 0.0;
-    for (std::size_t f = 0; f < frames; ++f)
-      if (m.time_s[f] >= b.start_s && m.time_s[f] <= b.end_s) top = std::max(top, seg.activity_L[f]);
-    peaks.push_back(top);
-  }
-  double strongest = peaks.empty() ? 0.0 : *std::max_element(peaks.begin(), peaks.end());
-  std::vector<Burst> kept;
-  for (std::size_t i = 0; i < seg.bursts.size(); ++i)
-    if (peaks[i] >= 0.4 * strongest) kept.push_back(seg.bursts[i]);
-  seg.bursts = kept;
-  for (std::size_t i = 0; i < seg.bursts.size(); ++i) {
-    Burst& b = seg.bursts[i];
-    double next = i + 1 < seg.bursts.size() ? seg.bursts[i + 1].start_s : m.time_s.back();
-    b.coast_s = std::max(0.0, next - b.end_s);
-    b.speed_coast_end_L_per_s = interpolate(body.time_s, body.speed_L_per_s, next);
-  }
+  const double stroke = percentile(lengths, 0.5);
+  // Bridge the dip as the tail reverses: gaps shorter than half the median stroke (or 0.2 periods).
+  const double bridge = std::max({0.5 * stroke, 2.5 * dt, std::isfinite(period) ? 0.2 * period : 0.0});
+  auto bursts = [&](double reversal) {
+    return bursts_of_groups(group_runs(runs, seen, bridge, reversal), tail, seg, period, m, body);
+  };
+  seg.bursts = bursts(bridge);
   if (seg.bursts.empty()) {
     seg.mode = "none";
     return seg;
   }
-  // Cruising: tail activity over (nearly) the whole recording with no coast longer than a stroke.
-  double active = 0, longest_coast = seg.bursts.front().start_s - m.time_s.front();
-  for (std::size_t i = 0; i < seg.bursts.size(); ++i) {
-    active += seg.bursts[i].end_s - seg.bursts[i].start_s;
-    longest_coast = std::max(longest_coast, seg.bursts[i].coast_s);
+  if (is_cruise(seg.bursts, seen, stroke, m)) {
+    seg.mode = "cruise";
+    return seg;
   }
-  bool cruise = active >= 0.8 * span && longest_coast <= std::max(2 * stroke, 0.1 * span);
-  seg.mode = cruise ? "cruise" : seg.bursts.front().mode;
+  // A cruise of uneven amplitude: between two strokes of a beat that goes on, the tail must cross
+  // over, so no reversal rests for half a period, and a glide shorter than that cannot be told
+  // from a weak beat. Bridged up to half a period, the flume zebrafish's beat (dips of 3 frames,
+  // 0.06 s of its 0.18 s period at 50 fps) is one activity instead of 9 bursts. Only for the
+  // choice of a cruise: the bursts of a burst-and-coast bout keep the tighter bridge (bridging
+  // their ramp-down reversals too moved the noisy MT bouts' windows and their coverage).
+  if (std::isfinite(period)) {
+    std::vector<Burst> bridged = bursts(std::max(bridge, 0.5 * period));
+    if (!bridged.empty() && is_cruise(bridged, seen, stroke, m)) {
+      seg.bursts = std::move(bridged);
+      seg.mode = "cruise";
+      return seg;
+    }
+  }
+  seg.mode = seg.bursts.front().mode;
   return seg;
 }
 

@@ -194,4 +194,47 @@ TEST(TrackerFiles, FlumeZebrafishHoldsStationUntilTheFlowIsGiven) {
     EXPECT_NEAR(water.find(name)->value, ground.find(name)->value, 1e-6 * ground.find(name)->value) << name;
 }
 
+// A steady cruise whose tail the tracker loses for 1.5 T (a caudal fin out of view): frames where
+// the tail is not seen are no coast, so the record stays one cruise bout.
+TEST(FlumeSegmentation, FramesWithoutTheTailAreNoCoast) {
+  const std::string dir = test::temp_dir("unseen");
+  test::Synth s;
+  s.c = test::paper_case("mt");
+  s.c.kinematics.burst_envelope.kind = BurstEnvelope::Kind::cruise;
+  s.start_T = 0.0;
+  s.end_T = 6.0;
+  write_midlines_csv(test::synth_midlines(s), dir + "/cruise.csv");
+  fit::Recording rec = fit::read_recording(dir + "/cruise.csv");
+  fs::remove_all(dir);
+  const double T = s.c.kinematics.T_s, t0 = rec.time_s.front();
+  for (std::size_t f = 0; f < rec.points.size(); ++f)
+    if (rec.time_s[f] - t0 > 2.0 * T && rec.time_s[f] - t0 < 3.5 * T)
+      for (std::size_t i = 17; i < rec.points[f].size(); ++i) rec.points[f][i] = Vec2(NAN, NAN);  // X >= 0.85 L
+  const fit::FitResult r = fit::fit_recording(rec);
+  EXPECT_EQ(r.segmentation.mode, "cruise");
+  EXPECT_EQ(r.mode, "cruise");
+  EXPECT_NEAR(r.find("T_s")->value, T, 0.01 * T);
+}
+
+// The flume zebrafish's uneven beat (SLEAP CSV, 50 fps) without --mode: the 030 rpm record is one
+// cruise at its beat; the 060 rpm record's tail is lost for 1.26 s, which the fit says it cannot
+// tell from a coast.
+TEST(TrackerFiles, FlumeZebrafishCruisesWithoutModeCruise) {
+  const std::string root = std::string(KOI_SHARED_DATA_DIR) + "/trackers/";
+  if (!fs::exists(root + "zebrafish_flume_030rpm.analysis.csv")) GTEST_SKIP() << root << " not found (real data are not in the repository)";
+  fit::ReadOptions ro;
+  ro.fps = 50;
+  ro.parts = {"snout", "hyoid", "pelvic_fin_base", "anus", "peduncle"};
+  const fit::FitResult r030 = fit::fit_recording(fit::read_recording(root + "zebrafish_flume_030rpm.analysis.csv", ro));
+  EXPECT_EQ(r030.mode, "cruise");
+  EXPECT_EQ(r030.status, "ok");
+  EXPECT_GT(r030.find("T_s")->value, 0.16);
+  EXPECT_LT(r030.find("T_s")->value, 0.19);
+  ro.parts.push_back("dorsal_caudal");
+  const fit::FitResult r060 = fit::fit_recording(fit::read_recording(root + "zebrafish_flume_060rpm.analysis.csv", ro));
+  EXPECT_NE(r060.mode, "cruise");
+  EXPECT_TRUE(has_warning(r060, "cannot be told from a coast")) << "the ambiguity is said";
+  EXPECT_TRUE(has_warning(r060, "--mode cruise"));
+}
+
 }  // namespace
