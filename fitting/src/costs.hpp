@@ -135,10 +135,18 @@ class HeadCostFunction final : public ceres::CostFunction {
   std::vector<int> free_;
 };
 
-// WorldCost with the head-frame midline differentiated in closed form
-// (head_frame_points_gradient): forward-mode Jets of 15 through the Simpson integral were most
-// of the joint fit's time. Only the rigid placement (and the robust scaling) runs on Jets, whose
-// placement derivatives are the frame's own.
+// d robust_scale / ds at s (0 where the loss is quadratic), for the closed-form Jacobian.
+inline double robust_scale_rate(double s, double g, Loss loss, double k) {
+  const double k2 = k * k;
+  if (loss == Loss::huber && s > k2) return (k2 - k * std::sqrt(s)) / (s * s) / (2 * g);
+  if (loss == Loss::cauchy && s >= 1e-12 * k2) return (s / (1 + s / k2) - k2 * std::log1p(s / k2)) / (s * s) / (2 * g);
+  return 0.0;
+}
+
+// WorldCost with its Jacobian in closed form: the head-frame midline's from
+// head_frame_points_gradient, the rigid placement's and the robust scaling's written out below
+// (forward-mode Jets of 15 for the placement were a tenth of the joint fit's time).
+// tests/fitting/test_costs.cpp checks it against Ceres' automatic differentiation of WorldCost.
 class WorldCostFunction final : public ceres::CostFunction {
  public:
   explicit WorldCostFunction(const WorldCost& c) : c_(c) {
@@ -148,25 +156,46 @@ class WorldCostFunction final : public ceres::CostFunction {
   }
   bool Evaluate(double const* const* parameters, double* r, double** jacobians) const override {
     if (jacobians == nullptr) return c_(parameters[0], parameters[1], r);
-    using J = ceres::Jet<double, kNumParams + 3>;
-    const int n = static_cast<int>(c_.f->X.size());
-    double x[64], y[64], gx[64 * kNumParams], gy[64 * kNumParams];
-    head_frame_points_gradient(parameters[0], c_.f->X.data(), n, c_.f->t_s, c_.cruise, x, y, gx, gy);
-    J p[kNumParams], pose[3], hx[64], hy[64], res[128];
-    for (int j = 0; j < kNumParams; ++j) p[j] = J(parameters[0][j], j);
-    for (int j = 0; j < 3; ++j) pose[j] = J(parameters[1][j], kNumParams + j);
+    const FramePoints& f = *c_.f;
+    const double* p = parameters[0];
+    const double* pose = parameters[1];
+    const int n = static_cast<int>(f.X.size());
+    double hx[64], hy[64], gx[64 * kNumParams], gy[64 * kNumParams];
+    head_frame_points_gradient(p, f.X.data(), n, f.t_s, c_.cruise, hx, hy, gx, gy);
+    const double cos_h = std::cos(pose[2]), sin_h = std::sin(pose[2]);
+    const double c = p[kScale] * cos_h, s = p[kScale] * sin_h;
     for (int i = 0; i < n; ++i) {
-      hx[i] = J(x[i]);
-      hy[i] = J(y[i]);
-      for (int j = 0; j < kNumParams; ++j) hx[i].v[j] = gx[kNumParams * i + j], hy[i].v[j] = gy[kNumParams * i + j];
-    }
-    c_.place(p, pose, hx, hy, res);
-    for (int i = 0; i < 2 * n; ++i) {
-      r[i] = res[i].a;
-      if (jacobians[0])
-        for (int j = 0; j < kNumParams; ++j) jacobians[0][kNumParams * i + j] = res[i].v[j];
-      if (jacobians[1])
-        for (int j = 0; j < 3; ++j) jacobians[1][3 * i + j] = res[i].v[kNumParams + j];
+      const double w = f.weight[i];
+      // e = w (placement + scale R(heading) h - data), and its derivatives before the loss.
+      const double ex = w * (pose[0] + c * hx[i] - s * hy[i] - f.w[i].x());
+      const double ey = w * (pose[1] + s * hx[i] + c * hy[i] - f.w[i].y());
+      double dex[kNumParams + 3], dey[kNumParams + 3];
+      for (int j = 0; j < kNumParams; ++j) {
+        const double ax = gx[kNumParams * i + j], ay = gy[kNumParams * i + j];
+        dex[j] = w * (c * ax - s * ay);
+        dey[j] = w * (s * ax + c * ay);
+      }
+      dex[kScale] += w * (cos_h * hx[i] - sin_h * hy[i]);
+      dey[kScale] += w * (sin_h * hx[i] + cos_h * hy[i]);
+      dex[kNumParams] = w, dey[kNumParams] = 0.0;
+      dex[kNumParams + 1] = 0.0, dey[kNumParams + 1] = w;
+      dex[kNumParams + 2] = w * (-s * hx[i] - c * hy[i]);
+      dey[kNumParams + 2] = w * (c * hx[i] - s * hy[i]);
+      // The loss scales the point's residual by g(|e|^2): d(g e) = g de + e g' 2 (e . de).
+      const double q = ex * ex + ey * ey;
+      const double g = robust_scale(q, c_.loss, c_.k);
+      const double g_q = robust_scale_rate(q, g, c_.loss, c_.k);
+      r[2 * i] = g * ex;
+      r[2 * i + 1] = g * ey;
+      for (int j = 0; j < kNumParams + 3; ++j) {
+        const double dq = 2 * (ex * dex[j] + ey * dey[j]);
+        const double rx = g * dex[j] + ex * g_q * dq, ry = g * dey[j] + ey * g_q * dq;
+        if (j < kNumParams) {
+          if (jacobians[0]) jacobians[0][kNumParams * 2 * i + j] = rx, jacobians[0][kNumParams * (2 * i + 1) + j] = ry;
+        } else if (jacobians[1]) {
+          jacobians[1][3 * 2 * i + (j - kNumParams)] = rx, jacobians[1][3 * (2 * i + 1) + (j - kNumParams)] = ry;
+        }
+      }
     }
     return true;
   }
