@@ -5,6 +5,7 @@
 #include <CLI/CLI.hpp>
 
 #include "cli_common.hpp"
+#include "koi/fitting.hpp"
 #include "pipeline.hpp"
 #include "video_folder.hpp"
 
@@ -69,7 +70,10 @@ void register_run(CLI::App& app) {
     if (a->polarity == "dark") a->run.track.polarity = tracking::Polarity::dark_on_light;
     if (a->polarity == "light") a->run.track.polarity = tracking::Polarity::light_on_dark;
     a->run.track.background = tracking::parse_background(a->background);
-    if (a->flow.size() == 2) a->run.flow_velocity_m_s = Vec2(a->flow[0], -a->flow[1]);  // image y is down
+    if (a->flow.size() == 2) {
+      a->run.flow_velocity_m_s = Vec2(a->flow[0], -a->flow[1]);  // image y is down
+      fit::check_flow_velocity(*a->run.flow_velocity_m_s, "--flow-velocity");  // before hours of tracking
+    }
     a->run.command_line = invocation;
     const PathArg dir{"-o", a->run.out_dir};
     check_distinct_paths({{"the video", a->run.video}, {"--roi", a->run.track.roi_mask_path}},

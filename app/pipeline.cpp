@@ -131,6 +131,7 @@ Bouts segment_phase(const RunOptions& o, const fs::path& dir, const fs::path& mi
   bouts.midlines_sha = sha256_file(midlines.string());
   bouts.rec = fit::read_recording(midlines.string());
   fit::Recording& rec = bouts.rec;
+  if (o.flow_velocity_m_s && !(rec.metres_per_unit > 0)) throw Error(midlines.string() + ": --flow-velocity needs a scale in metres");
   bouts.fit_options.flow_velocity_m_s = o.flow_velocity_m_s;  // the fit takes positions relative to the water
   if (sim_body) {
     // The tracked c.m. the prediction starts from and is compared with is that of the body
