@@ -149,8 +149,10 @@ void provenance(std::ostringstream& h, const json& run) {
   h << "<tr><td class=\"l\">wall time</td><td class=\"l\">" << esc(get("wall_time_s")) << " s</td></tr>\n";
   std::string flow = "not used (still water; tracked velocities are relative to the camera)";
   if (run.contains("flow_velocity_m_s") && run["flow_velocity_m_s"].is_array() && run["flow_velocity_m_s"].size() == 2)
-    flow = "used: (" + json_text(run["flow_velocity_m_s"][0]) + ", " + json_text(run["flow_velocity_m_s"][1]) +
-           ") m/s in image axes was subtracted; tracked velocities are relative to the water";
+    // run.json holds the world axes the fit uses (y up); the page shows what --flow-velocity was given, image axes.
+    flow = "used: --flow-velocity " + json_text(run["flow_velocity_m_s"][0]) + " " +
+           json_text(json(-run["flow_velocity_m_s"][1].get<double>())) +
+           " (m/s, image axes: x right, y down) was subtracted; tracked velocities are relative to the water";
   h << "<tr><td class=\"l\">flow velocity</td><td class=\"l\">" << esc(flow) << "</td></tr>\n";
   h << "<tr><td class=\"l\">demo</td><td class=\"l\">"
     << (run.value("demo", false) ? "yes (demo resolution)" : "no") << "</td></tr>\n</table>\n";

@@ -143,6 +143,20 @@ TEST_F(SyntheticRun, ProvenanceAndDemoNote) {
   EXPECT_NE(html_.find(">stages<"), std::string::npos);  // other run settings are listed too
 }
 
+// run.json keeps the flow in the fit's world axes (y up; app/cmd_run.cpp flips the flag's y); the
+// page gives it back as the flag was typed: `koi run ... --flow-velocity 0.1 -0.02` (water moving
+// right and up the image) is stored as [0.1, 0.02].
+TEST(ReportProvenance, FlowVelocityIsShownAsTheFlagWasGiven) {
+  const fs::path d = temp_dir("flow");
+  synth::write_run(d.string());
+  nlohmann::json run = nlohmann::json::parse(koi::read_file((d / "run.json").string()));
+  run["flow_velocity_m_s"] = {0.1, 0.02};
+  koi::write_file_atomic((d / "run.json").string(), run.dump(2));
+  const std::string html = koi::read_file(build_report(d.string()).html_path);
+  EXPECT_NE(html.find("used: --flow-velocity 0.1 -0.02 (m/s, image axes: x right, y down)"), std::string::npos);
+  fs::remove_all(d);
+}
+
 TEST_F(SyntheticRun, ReportsWhatIsMissing) {
   EXPECT_NE(html_.find("b3</td><td class=\"l\">cruise</td><td class=\"l\" colspan=\"7\">no comparison: not simulated"),
             std::string::npos);
