@@ -77,7 +77,16 @@ void run_members(SimulateArgs& a, const Case& c, ProgressLine& progress) {
   if (!er.finished) throw Interrupted("interrupted; checkpoints in " + a.output + " (run the same command again to resume)");
   std::printf("%s: %d of %d members finished (%d draws redrawn), %.0f s; wrote %s\n", c.name.c_str(), er.members_ok,
               er.members, er.redrawn, er.wall_s, er.json_path.c_str());
+  // Each reported number with its spread, as the report shows it (docs/swimmer.md, "Ensembles").
+  const auto j = nlohmann::json::parse(read_file(er.json_path));
+  std::printf("  last cycle, nominal and the members' 95 %% interval (%s):\n",
+              a.ensemble > 0 ? "fit-propagated" : "sensitivity");
+  for (const auto& [name, q] : j.at("quantities").items()) {
+    const auto num = [&](const char* k) { return q.contains(k) && q[k].is_number() ? q[k].get<double>() : NAN; };
+    std::printf("  %-18s %10.5g  %.5g ... %.5g\n", name.c_str(), num("nominal"), num("q025"), num("q975"));
+  }
   if (a.verify) run_verify(c, a.case_path, a.o, a.v, a.output);
+  else std::printf("  discretization error not estimated (--verify estimates it)\n");
 }
 
 // One run into DIR.
@@ -90,6 +99,9 @@ void run_single(SimulateArgs& a, const Case& c, ProgressLine& progress) {
               "wrote %s/result.json\n",
               c.name.c_str(), r.reynolds, r.cells_per_length, r.cycles, r.periodic ? " (periodic state reached)" : "",
               r.resumed ? " (resumed)" : "", l.U_a_L_per_T, l.turning_deg, l.C_P, l.froude_efficiency, a.output.c_str());
+  // A bare number is read as exact: say what it lacks and what the default grid is known to miss.
+  std::printf("  uncertainty not estimated: --verify gives the discretization error (at 192 cells/L the HT case's U_a is "
+              "13-17 %% below 768 cells/L, docs/validation.md), --ensemble N the fit's propagated error\n");
 }
 
 void run_simulate(SimulateArgs& a) {

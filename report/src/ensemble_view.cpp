@@ -67,6 +67,14 @@ std::optional<BoutEnsemble> load_ensemble(const std::string& sim_dir, double T_s
   e.kind = j.value("kind", "");
   e.members = j.value("members", 0);
   e.members_ok = j.value("members_ok", 0);
+  if (j.contains("quantities") && j["quantities"].is_object())
+    for (const auto& [key, q] : j["quantities"].items()) {
+      EnsembleQuantity s;
+      s.nominal = num(q, "nominal"), s.mean = num(q, "mean"), s.sd = num(q, "sd");
+      s.q025 = num(q, "q025"), s.q975 = num(q, "q975");
+      s.n = q.is_object() && q.contains("n") && q["n"].is_number_integer() ? q["n"].get<int>() : 0;
+      e.quantities[key] = s;
+    }
   if (j.contains("member_list") && j["member_list"].is_array())
     for (const json& m : j["member_list"]) {
       if (!m.is_object() || m.value("status", "") != "ok" || !m.contains("dir") || !m["dir"].is_string()) continue;
@@ -105,7 +113,9 @@ DiscretizationBand load_discretization_band(const std::string& sim_dir) {
 
 void add_uncertainty(const Bout& b, const Track& tracked, BoutRow& r) {
   if (!r.compared) return;
-  if (b.ensemble) {
+  // A sensitivity ensemble (koi simulate --sensitivity) perturbs the start by 1e-6, not the
+  // kinematics by the fit's error: its spread is shown in the bout's table, never as "(fit)".
+  if (b.ensemble && b.ensemble->kind != "sensitivity") {
     std::vector<double> speed, turning;
     for (const Track& m : b.ensemble->tracks) {
       try {
@@ -119,7 +129,10 @@ void add_uncertainty(const Bout& b, const Track& tracked, BoutRow& r) {
     r.speed_fit_ci_L_per_T = half_width95(speed);
     r.turning_fit_ci_deg = half_width95(turning);
   }
-  const DiscretizationBand d = load_discretization_band((fs::path(b.dir) / "sim").string());
+  // As the bout's table (load_discretization): a verification.json that result.json does not
+  // point to belongs to an earlier run into the folder, not to the simulation shown.
+  const bool verified = b.result && b.result->is_object() && b.result->contains("verification");
+  const DiscretizationBand d = verified ? load_discretization_band((fs::path(b.dir) / "sim").string()) : DiscretizationBand{};
   r.speed_gci_L_per_T = d.speed_fraction * r.metrics.mean_speed_predicted_L_per_T;
   r.turning_gci_deg = d.turning_deg;
   if (const double c = rss({r.speed_fit_ci_L_per_T, r.speed_gci_L_per_T}); std::isfinite(c)) r.speed_predicted_ci_L_per_T = c;
@@ -130,7 +143,8 @@ void add_ensemble_band(plot::Figure& f, const Bout& b, double ox, double oy) {
   if (!b.ensemble || b.ensemble->tracks.empty()) return;
   const BoutEnsemble& e = *b.ensemble;
   plot::Series paths;
-  paths.label = "fit ensemble, " + std::to_string(e.tracks.size()) + " members";
+  paths.label = (e.kind == "sensitivity" ? "sensitivity ensemble, " : "fit ensemble, ") + std::to_string(e.tracks.size()) +
+                " members";
   paths.color = plot::palette::orange;
   paths.line_width_px = 0.9;
   paths.opacity = 0.45;
@@ -140,7 +154,7 @@ void add_ensemble_band(plot::Figure& f, const Bout& b, double ox, double oy) {
   }
   f.series.push_back(paths);
   plot::Series cross;
-  cross.label = "95 % interval of the c.m. (fit)";
+  cross.label = e.kind == "sensitivity" ? "95 % interval of the c.m. (sensitivity)" : "95 % interval of the c.m. (fit)";
   cross.color = plot::palette::orange;
   cross.line_width_px = 0;
   cross.marker = plot::Marker::diamond;

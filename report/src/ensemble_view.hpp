@@ -3,6 +3,7 @@
 // and, where `--verify` wrote one, the discretization error of sim/verification.json.
 #pragma once
 
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -14,10 +15,17 @@
 
 namespace koi::report::detail {
 
+// One reported quantity over the members (koi.ensemble/1's quantities.<q>: the last cycle's).
+struct EnsembleQuantity {
+  double nominal = kNaN, mean = kNaN, sd = kNaN, q025 = kNaN, q975 = kNaN;
+  int n = 0;
+};
+
 struct BoutEnsemble {
   std::string path;  // sim/ensemble.json
   std::string kind;  // "fit" or "sensitivity"
   int members = 0, members_ok = 0;
+  std::map<std::string, EnsembleQuantity> quantities;
   std::vector<Track> tracks;  // the finished members, t in the bout's fitted T
   // The c.m. band (world L) at times t_T: the members' mean and the 95 % interval's half-widths
   // ((q975 − q025) / 2 of ensemble.json).

@@ -271,6 +271,23 @@ std::vector<FigureOut> across_figures(const std::vector<BoutRow>& rows, const st
   if (done.empty()) return out;
   const char* modes[] = {"MT", "HT", "cruise", ""};
   const plot::Color colours[] = {pal::blue, pal::vermillion, pal::green, pal::grey};
+  // Which parts each bout's predicted bar holds, said in the plot (a bar that is absent or only
+  // partly estimated looks like a small one otherwise).
+  auto parts_note = [&](auto fit_of, auto gci_of) {
+    int both = 0, fit = 0, gci = 0, none = 0;
+    for (const BoutRow* r : done) {
+      const bool f = std::isfinite(fit_of(*r)), g = std::isfinite(gci_of(*r));
+      (f && g ? both : f ? fit : g ? gci : none) += 1;
+    }
+    std::string s = "predicted bars:";
+    const std::string of = " of " + std::to_string(done.size()) + " bouts";
+    if (both) s += " fit + GCI in " + std::to_string(both) + of + ";";
+    if (fit) s += " fit only (no GCI) in " + std::to_string(fit) + of + ";";
+    if (gci) s += " GCI only (no fit ensemble) in " + std::to_string(gci) + of + ";";
+    if (none) s += " none (not estimated) in " + std::to_string(none) + of + ";";
+    s.pop_back();
+    return s;
+  };
   auto figure = [&](const std::string& title, const std::string& unit, auto x_of, auto y_of, auto ex_of, auto ey_of) {
     Figure f;
     f.title = title;
@@ -298,20 +315,24 @@ std::vector<FigureOut> across_figures(const std::vector<BoutRow>& rows, const st
     f.notes.push_back(std::to_string(xs.size()) + " bout" + (xs.size() == 1 ? "" : "s") + "; dashed: y = x");
     return f;
   };
-  const Figure turning = figure(
+  Figure turning = figure(
       "Turning angle per bout", "°", [](const BoutRow& r) { return r.metrics.turning_tracked_deg; },
       [](const BoutRow& r) { return r.metrics.turning_predicted_deg; },
       [](const BoutRow& r) { return r.turning_tracked_ci_deg; }, [](const BoutRow& r) { return r.turning_predicted_ci_deg; });
+  turning.notes.push_back(parts_note([](const BoutRow& r) { return r.turning_fit_ci_deg; },
+                                     [](const BoutRow& r) { return r.turning_gci_deg; }));
   out.push_back(save(turning, dir, "across_turning",
                      "Predicted versus tracked turning angle, one point per bout (circles MT, triangles HT, squares "
                      "cruise). Error bars: 95 % intervals (tracked: from its measurement noise; predicted: fit-propagated "
                      "(koi run --ensemble) and discretization (--verify) combined, where estimated)."));
   // Mean speeds in L/s so that bouts with different periods share one axis.
-  const Figure speed = figure(
+  Figure speed = figure(
       "Mean speed per bout", "L/s", [](const BoutRow& r) { return r.metrics.mean_speed_tracked_L_per_T / r.T_s; },
       [](const BoutRow& r) { return r.metrics.mean_speed_predicted_L_per_T / r.T_s; },
       [](const BoutRow& r) { return r.speed_tracked_ci_L_per_T / r.T_s; },
       [](const BoutRow& r) { return r.speed_predicted_ci_L_per_T / r.T_s; });
+  speed.notes.push_back(parts_note([](const BoutRow& r) { return r.speed_fit_ci_L_per_T; },
+                                   [](const BoutRow& r) { return r.speed_gci_L_per_T; }));
   out.push_back(save(speed, dir, "across_speed",
                      "Predicted versus tracked mean c.m. speed over each bout's common window, one point per bout; error bars "
                      "as in the turning-angle plot."));

@@ -42,7 +42,8 @@ th,td{border:1px solid #ccc;padding:3px 8px;text-align:right}th{background:#eef4
 .grid{display:flex;flex-wrap:wrap;gap:12px}figure.koi-figure{margin:6px 0;border:1px solid #ddd;padding:6px;background:#fff}
 figure.koi-figure img{display:block;max-width:100%;height:auto}figcaption{font-size:.85em;color:#444;max-width:720px}
 .grid figure.koi-figure{flex:0 1 540px}
-code{background:#f3f3f3;padding:0 3px}.small{font-size:.85em;color:#555}
+code{background:#f3f3f3;padding:0 3px}.small{font-size:.85em;color:#555}td.na{color:#777;font-size:.85em}
+.indicative{color:#d55e00;font-weight:bold}
 )";
 
 namespace {
@@ -52,6 +53,15 @@ void figure_html(std::ostringstream& h, const FigureOut& f, const std::string& l
     << "\" src=\"data:image/svg+xml;base64," << plot::base64(f.svg) << "\"><figcaption>" << esc(f.caption)
     << " <span class=\"small\">(<a href=\"" << esc(link + f.stem) << ".png\">PNG</a>, <a href=\""
     << esc(link + f.stem) << ".svg\">SVG</a>)</span></figcaption></figure>\n";
+}
+
+// What a predicted number lacks, said where it is shown: "" when both parts were estimated.
+std::string not_estimated(const Discretization& d, double fit_half_width) {
+  const bool fit = std::isfinite(fit_half_width);
+  if (d.estimated && fit) return "";
+  const char* what = d.estimated ? "fit-propagated error not estimated" : fit ? "discretization error not estimated"
+                                                                             : "uncertainty not estimated";
+  return std::string(" <span class=\"small na\">(") + what + ")</span>";
 }
 
 void summary_table(std::ostringstream& h, const std::vector<BoutRow>& rows, const std::vector<Discretization>& disc) {
@@ -71,10 +81,10 @@ void summary_table(std::ostringstream& h, const std::vector<BoutRow>& rows, cons
       << "</td><td>" << fmt(100 * m.rms_distance_per_path, 3) << "</td><td>" << fmt(m.final_heading_error_deg, 3)
       << "</td><td>" << fmt(m.mean_speed_tracked_L_per_T, 3) << " / " << fmt(m.mean_speed_predicted_L_per_T, 3)
       << plus_minus(disc[i], "U_a_L_per_T", m.mean_speed_predicted_L_per_T, true)
-      << plus_minus(r.speed_fit_ci_L_per_T, "fit") << "</td><td>" << fmt(m.mean_speed_error_pct, 3) << "</td><td>"
-      << fmt(m.turning_tracked_deg, 3) << " / " << fmt(m.turning_predicted_deg, 3)
-      << plus_minus(disc[i], "turning_deg", m.turning_predicted_deg, false) << plus_minus(r.turning_fit_ci_deg, "fit")
-      << "</td></tr>\n";
+      << plus_minus(r.speed_fit_ci_L_per_T, "fit") << not_estimated(disc[i], r.speed_fit_ci_L_per_T) << "</td><td>"
+      << fmt(m.mean_speed_error_pct, 3) << "</td><td>" << fmt(m.turning_tracked_deg, 3) << " / "
+      << fmt(m.turning_predicted_deg, 3) << plus_minus(disc[i], "turning_deg", m.turning_predicted_deg, false)
+      << plus_minus(r.turning_fit_ci_deg, "fit") << not_estimated(disc[i], r.turning_fit_ci_deg) << "</td></tr>\n";
   }
   h << "</table>\n";
 }
@@ -118,22 +128,30 @@ void metrics_list(std::ostringstream& h, const BoutRow& r, const Discretization&
     << fmt(m.final_heading_error_deg, 4) << "°</b></li><li>mean speed: tracked " << fmt(m.mean_speed_tracked_L_per_T, 4)
     << " L/T, predicted " << fmt(m.mean_speed_predicted_L_per_T, 4) << " L/T"
     << plus_minus(d, "U_a_L_per_T", m.mean_speed_predicted_L_per_T, true) << plus_minus(r.speed_fit_ci_L_per_T, "fit, 95 %")
-    << ", error <b>" << fmt(m.mean_speed_error_pct, 3) << " %</b></li><li>turning angle: tracked " << fmt(m.turning_tracked_deg, 4)
+    << not_estimated(d, r.speed_fit_ci_L_per_T) << ", error <b>" << fmt(m.mean_speed_error_pct, 3) << " %</b></li><li>turning angle: tracked " << fmt(m.turning_tracked_deg, 4)
     << "° ± " << fmt(r.turning_tracked_ci_deg, 2) << "°, predicted " << fmt(m.turning_predicted_deg, 4) << "°"
     << plus_minus(d, "turning_deg", m.turning_predicted_deg, false) << plus_minus(r.turning_fit_ci_deg, "fit, 95 %")
-    << "</li></ul>\n";
+    << not_estimated(d, r.turning_fit_ci_deg) << "</li></ul>\n";
 }
 
-void result_table(std::ostringstream& h, const Bout& b) {
+void result_table(std::ostringstream& h, const Bout& b, const Discretization& d) {
   if (!b.result || !b.result->is_object()) return;
-  h << "<table class=\"result\"><tr><th class=\"l\">simulation result</th><th>value</th></tr>\n";
+  h << "<table class=\"result\"><tr><th class=\"l\">simulation result (result.json)</th><th>value</th>"
+       "<th class=\"l\">uncertainty of a predicted number</th></tr>\n";
   // Scalars, and those one object down (the simulator groups per-cycle figures in "last_cycle").
+  // The top-level scalars are settings and bookkeeping; the cycle's figures are predictions, each
+  // with its ± or "not estimated".
   for (const auto& [k, v] : b.result->items()) {
-    if (v.is_primitive()) h << "<tr><td class=\"l\">" << esc(k) << "</td><td>" << esc(json_text(v)) << "</td></tr>\n";
+    if (v.is_primitive())
+      h << "<tr><td class=\"l\">" << esc(k) << "</td><td>" << esc(json_text(v)) << "</td><td class=\"l\"></td></tr>\n";
     if (v.is_object())
-      for (const auto& [k2, v2] : v.items())
-        if (v2.is_primitive())
-          h << "<tr><td class=\"l\">" << esc(k + "." + k2) << "</td><td>" << esc(json_text(v2)) << "</td></tr>\n";
+      for (const auto& [k2, v2] : v.items()) {
+        if (!v2.is_primitive()) continue;
+        const bool predicted = k == "last_cycle" && v2.is_number() && k2 != "t0_T" && k2 != "t1_T";
+        const std::string u = predicted ? uncertainty_words(b, d, k2) : "";
+        h << "<tr><td class=\"l\">" << esc(k + "." + k2) << "</td><td>" << esc(json_text(v2)) << "</td><td class=\"l"
+          << (u == "not estimated" ? " na" : "") << "\">" << esc(u) << "</td></tr>\n";
+      }
   }
   h << "</table>\n";
 }
@@ -210,7 +228,7 @@ std::string html_page(const Run& run, const std::vector<BoutRow>& rows, const st
     if (b.has_fit) parameter_table(h, b);
     metrics_list(h, rows[i], disc[i]);
     discretization_html(h, b, disc[i]);
-    result_table(h, b);
+    result_table(h, b, disc[i]);
     for (const FigureOut& f : per_bout[i]) figure_html(h, f, link);
     if (!b.missing.empty()) {
       h << "<div class=\"missing\"><b>Missing for this bout:</b><ul>";

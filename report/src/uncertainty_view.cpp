@@ -90,8 +90,75 @@ std::string plus_minus(const Discretization& d, const std::string& key, double s
          esc(kind_words(q.kind)) + ")</span>";
 }
 
+namespace {
+
+// The quantities a bout's prediction reports, in the paper's words: the last cycle's figures of
+// result.json (for a koi run bout, its one cycle) and the c.m. at the end, the keys that
+// koi.verification/1 and koi.ensemble/1 share.
+struct ReportedQuantity {
+  const char* key;
+  const char* words;
+  const char* unit;
+};
+constexpr ReportedQuantity kReported[] = {
+    {"U_a_L_per_T", "U<sub>a</sub>, mean speed over the cycle", "L/T"},
+    {"turning_burst_deg", "θ<sub>b</sub>, turn at the burst's end", "°"},
+    {"turning_min_deg", "θ<sub>min</sub>, most clockwise heading", "°"},
+    {"turning_deg", "θ<sub>t</sub>, net turn", "°"},
+    {"C_P", "C<sub>P</sub>, power coefficient", "½ρL⁴/T³ per unit span"},
+    {"froude_efficiency", "Froude efficiency", "1"},
+    {"final_x_L", "final c.m. x (world)", "L"},
+    {"final_y_L", "final c.m. y (world)", "L"},
+};
+
+// The value the simulation shown predicts: its result.json (the fine grid's under --verify), or
+// for the final position the last timeseries row.
+double predicted_value(const Bout& b, const std::string& key) {
+  if (key == "final_x_L" || key == "final_y_L") {
+    if (!b.timeseries) return kNaN;
+    const std::vector<double>& c = b.timeseries->col(key == "final_x_L" ? "x_L" : "y_L");
+    return c.empty() ? kNaN : c.back();
+  }
+  if (!b.result || !b.result->is_object() || !b.result->contains("last_cycle")) return kNaN;
+  return num(b.result->at("last_cycle"), key.c_str());
+}
+
+// Whether a band may be read as a bound on the error. Only Celik's GCI of a monotonic quantity
+// whose observed order is plausible is one; the oscillatory spread and the formal-order
+// fallback of an implausible order only say how unsettled the value is: on the HT case at
+// 192/147/113 cells/L such bands missed the 768 cells/L burst turn, most clockwise heading and
+// C_P (docs/validation.md, "Discretization error of the default grid").
+bool band_is_a_bound(const VerifiedQuantity& q) { return q.kind == "monotonic" || q.kind == "grid_independent"; }
+
+std::string interval95(const EnsembleQuantity& e, int precision) {
+  if (!std::isfinite(e.q025) || !std::isfinite(e.q975)) return "";
+  return "± " + fmt(0.5 * (e.q975 - e.q025), precision) + " <span class=\"small\">(" + fmt(e.q025, 4) + " … " +
+         fmt(e.q975, 4) + ", " + std::to_string(e.n) + " members)</span>";
+}
+
+}  // namespace
+
+std::string uncertainty_words(const Bout& b, const Discretization& d, const std::string& key) {
+  std::string out;
+  bool known = false;
+  for (const ReportedQuantity& rq : kReported) known = known || key == rq.key;
+  if (d.estimated && known) {
+    const auto it = d.quantities.find(key);
+    if (it != d.quantities.end() && std::isfinite(it->second.band_abs))
+      out += "± " + fmt(it->second.band_abs, 2) + " discretization" + (band_is_a_bound(it->second) ? "" : " (not a bound, †)");
+  }
+  if (known && b.ensemble && b.ensemble->kind != "sensitivity")
+    if (const auto it = b.ensemble->quantities.find(key); it != b.ensemble->quantities.end()) {
+      const EnsembleQuantity& e = it->second;
+      if (std::isfinite(e.q025) && std::isfinite(e.q975)) out += (out.empty() ? "" : ", ") + ("± " + fmt(0.5 * (e.q975 - e.q025), 2) + " fit");
+    }
+  return out.empty() ? "not estimated" : out;
+}
+
 void discretization_html(std::ostringstream& h, const Bout& b, const Discretization& d) {
   if (!b.timeseries) return;
+  const bool fit_ensemble = b.ensemble && b.ensemble->kind != "sensitivity" && !b.ensemble->quantities.empty();
+  const bool sensitivity = b.ensemble && b.ensemble->kind == "sensitivity" && !b.ensemble->quantities.empty();
   if (!d.estimated) {
     h << "<p class=\"note discretization\"><b>Numerical error not estimated.</b> This bout was simulated without "
          "<code>--verify</code>";
@@ -100,22 +167,67 @@ void discretization_html(std::ostringstream& h, const Bout& b, const Discretizat
       << (d.cells_per_length > 0 ? std::to_string(d.cells_per_length) : std::string("its"))
       << " cells per body length, know what the grid misses: at the default 192 cells/L the HT case's cycle-averaged "
          "speeds are 13–17 % below those at 768 cells/L, and the net turn of later cycles moves by several degrees "
-         "between grids (docs/validation.md, \"Self-propelled fish\"). <code>koi run --verify</code> estimates it.</p>\n";
-    return;
+         "between grids (docs/validation.md, \"Self-propelled fish\"). <code>koi run --verify</code> estimates it.";
+    if (!b.ensemble) h << " The fit's own error was not propagated either (<code>koi run --ensemble N</code> does).";
+    h << "</p>\n";
+    if (!fit_ensemble && !sensitivity) return;
   }
-  h << "<table class=\"discretization\"><tr><th class=\"l\">predicted (fine grid, " << d.cells_per_length
-    << " cells/L)</th><th>value ± discretization</th><th>extrapolated</th><th>observed order</th>"
-       "<th class=\"l\">convergence</th><th class=\"l\">unit</th></tr>\n";
-  for (const auto& [key, q] : d.quantities) {
-    h << "<tr><td class=\"l\">" << esc(key) << "</td><td>" << fmt(q.value, 4);
-    if (std::isfinite(q.band_abs)) h << " ± " << fmt(q.band_abs, 2);
-    h << "</td><td>" << fmt(q.phi_ext, 4) << "</td><td>" << fmt(q.p, 3) << "</td><td class=\"l\">"
-      << esc(kind_words(q.kind)) << "</td><td class=\"l\">" << esc(q.unit) << "</td></tr>\n";
+  h << "<table class=\"uncertainty\"><tr><th class=\"l\">predicted (" << (d.estimated ? "fine grid, " : "")
+    << d.cells_per_length << " cells/L)</th><th>value</th><th>± discretization</th><th class=\"l\">convergence (observed order"
+       ", extrapolated)</th><th>± fit, 95 %</th><th>± sensitivity, 95 %</th><th class=\"l\">unit</th></tr>\n";
+  bool footnote = false;
+  for (const ReportedQuantity& rq : kReported) {
+    const auto vq = d.estimated ? d.quantities.find(rq.key) : d.quantities.end();
+    const VerifiedQuantity* v = vq == d.quantities.end() ? nullptr : &vq->second;
+    const EnsembleQuantity* e = nullptr;
+    if (b.ensemble)
+      if (const auto it = b.ensemble->quantities.find(rq.key); it != b.ensemble->quantities.end()) e = &it->second;
+    // The fine-grid value the band belongs to (the simulation shown), else the ensemble's nominal run.
+    const double value = v && std::isfinite(v->value) ? v->value
+                         : e && std::isfinite(e->nominal) ? e->nominal
+                                                          : predicted_value(b, rq.key);
+    if (!std::isfinite(value) && !v && !e) continue;  // e.g. the burst turn of a cruising fish
+    h << "<tr data-quantity=\"" << rq.key << "\"><td class=\"l\">" << rq.words << "</td><td>" << fmt(value, 4) << "</td>";
+    if (!d.estimated)
+      h << "<td class=\"na\">not estimated (no --verify)</td><td class=\"l\"></td>";
+    else if (!v)
+      h << "<td class=\"na\">not estimated (not in verification.json)</td><td class=\"l\"></td>";
+    else {
+      h << "<td class=\"band\">";
+      if (std::isfinite(v->band_abs)) {
+        h << "± " << fmt(v->band_abs, 2);
+        if (!band_is_a_bound(*v)) h << " <span class=\"indicative\">†</span>", footnote = true;
+      } else {
+        h << "not estimated";
+      }
+      h << "</td><td class=\"l\">" << esc(kind_words(v->kind));
+      if (std::isfinite(v->p)) h << "; p = " << fmt(v->p, 3);
+      if (std::isfinite(v->phi_ext)) h << "; extrapolated " << fmt(v->phi_ext, 4);
+      h << "</td>";
+    }
+    const std::string fit = fit_ensemble && e ? interval95(*e, 2) : "";
+    h << "<td" << (fit.empty() ? " class=\"na\">" : ">") << (fit.empty() ? "not estimated (no --ensemble)" : fit) << "</td>";
+    const std::string sens = sensitivity && e ? interval95(*e, 2) : "";
+    h << "<td" << (sens.empty() ? " class=\"na\">" : ">") << (sens.empty() ? "not measured" : sens) << "</td>";
+    h << "<td class=\"l\">" << rq.unit << "</td></tr>\n";
   }
-  h << "</table>\n<p class=\"small\">Three grids (";
-  for (size_t i = 0; i < d.grids.size(); ++i) h << (i ? ", " : "") << d.grids[i];
-  h << " cells/L), Celik et al. 2008's procedure with safety factor 1.25 (<code>sim/verification.json</code>); "
-       "the finest grid is the simulation shown.</p>\n";
+  h << "</table>\n<p class=\"small\">";
+  if (d.estimated) {
+    h << "Discretization: three grids (";
+    for (size_t i = 0; i < d.grids.size(); ++i) h << (i ? ", " : "") << d.grids[i];
+    h << " cells/L), Celik et al. 2008's procedure with safety factor 1.25 (<code>sim/verification.json</code>); "
+         "the finest grid is the simulation shown. ";
+  }
+  if (footnote)
+    h << "† Not a bound on the error: at these grids the quantity oscillates with the grid or its observed order lies "
+         "outside half to twice the scheme's, so the three grids are not in the asymptotic range and the band only says "
+         "how unsettled the value is (on the HT case such bands at 192/147/113 cells/L missed the 768 cells/L burst turn, "
+         "most clockwise heading and C<sub>P</sub>; docs/swimmer.md, \"Discretization error\"). ";
+  if (fit_ensemble)
+    h << "Fit: half the 2.5–97.5 % range of the <code>koi run --ensemble</code> members (Eq. (1) drawn from the fit's "
+         "covariance; with 16 members it covers about 85 % on average), the range in brackets. ";
+  h << "Sensitivity: the spread of runs whose start is perturbed by 1e-6 (<code>koi simulate --sensitivity N</code>)"
+    << (sensitivity ? "." : ", not measured for this bout.") << "</p>\n";
 }
 
 }  // namespace koi::report::detail

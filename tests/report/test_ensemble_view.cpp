@@ -83,6 +83,14 @@ TEST(EnsembleView, AgreementIsDecidedOnTheCombinedUncertainty) {
                          R"({"format": "koi.verification/1", "quantities": {
                              "U_a_L_per_T": {"values": [0.1, 0.09, 0.08], "band_abs": 0.02},
                              "turning_deg": {"values": [-5.0, -4.0, -2.0], "band_abs": 6.0}}})");
+  // Left by an earlier run: result.json does not point to it, so it does not count.
+  html = koi::read_file(build_report(dir.string()).html_path);
+  EXPECT_NE(verdict(html, "b1", "mean speed (L/T)").find("<b>differ</b> (discretization error not included)"),
+            std::string::npos) << verdict(html, "b1", "mean speed (L/T)");
+  const fs::path result = dir / "bouts" / "b1" / "sim" / "result.json";
+  nlohmann::json r = nlohmann::json::parse(koi::read_file(result.string()));
+  r["verification"] = {{"file", "verification.json"}};
+  koi::write_file_atomic(result.string(), r.dump(2));
   html = koi::read_file(build_report(dir.string()).html_path);
   EXPECT_EQ(verdict(html, "b1", "mean speed (L/T)"), "<td class=\"l\"><b>agree</b></td>");
   EXPECT_EQ(verdict(html, "b1", "turning angle (°)"), "<td class=\"l\"><b>agree</b></td>");

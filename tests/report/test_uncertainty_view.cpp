@@ -6,13 +6,14 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <vector>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
 #include "koi/formats.hpp"
 #include "koi/report.hpp"
-#include "synth_run.hpp"
+#include "synth_ensemble.hpp"
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -31,6 +32,27 @@ std::string slurp(const fs::path& p) {
   std::stringstream ss;
   ss << in.rdbuf();
   return ss.str();
+}
+
+// The cells of the bout's uncertainty-table row for a quantity (its data-quantity key), tags
+// stripped, or empty when the row is absent.
+std::vector<std::string> row_cells(const std::string& section, const std::string& key) {
+  const size_t a = section.find("<tr data-quantity=\"" + key + "\">");
+  if (a == std::string::npos) return {};
+  const std::string row = section.substr(a, section.find("</tr>", a) - a);
+  std::vector<std::string> cells;
+  for (size_t c = row.find("<td"); c != std::string::npos; c = row.find("<td", c + 1)) {
+    const size_t open = row.find('>', c) + 1, close = row.find("</td>", open);
+    std::string text, raw = row.substr(open, close - open);
+    bool tag = false;
+    for (char ch : raw) {
+      if (ch == '<') tag = true;
+      else if (ch == '>') tag = false;
+      else if (!tag) text += ch;
+    }
+    cells.push_back(text);
+  }
+  return cells;
 }
 
 // The part of the page between a bout's heading and the next one.
@@ -71,13 +93,25 @@ TEST(ReportDiscretization, VerifiedBoutShowsValuePlusMinusGciAndUnverifiedSaysSo
   const koi::report::ReportSummary s = koi::report::build_report(run.string());
   const std::string html = slurp(s.html_path), b1 = bout_section(html, "b1"), b2 = bout_section(html, "b2");
   ASSERT_FALSE(b1.empty());
-  // The table: each quantity as value ± band with the kind in words, the extrapolation where made.
-  EXPECT_NE(b1.find("<table class=\"discretization\">"), std::string::npos);
-  EXPECT_NE(b1.find("0.0918 ± 0.012"), std::string::npos);
-  EXPECT_NE(b1.find("0.1012"), std::string::npos);
-  EXPECT_NE(b1.find("-4.91 ± 1.5"), std::string::npos);
-  EXPECT_NE(b1.find("half the range of the three grids"), std::string::npos);
-  EXPECT_NE(b1.find("divergent with the grid: not estimated"), std::string::npos);
+  // The table: each quantity's value, its ± band and the kind in words, the extrapolation where
+  // made; without an ensemble the fit column says it was not estimated.
+  EXPECT_NE(b1.find("<table class=\"uncertainty\">"), std::string::npos);
+  const std::vector<std::string> ua = row_cells(b1, "U_a_L_per_T"), net_turn = row_cells(b1, "turning_deg"),
+                                  cp = row_cells(b1, "C_P");
+  ASSERT_EQ(ua.size(), 7u) << b1;
+  EXPECT_EQ(ua[1], "0.0918");
+  EXPECT_EQ(ua[2], "± 0.012");  // monotonic: Celik's GCI, a bound, no †
+  EXPECT_NE(ua[3].find("extrapolated 0.1012"), std::string::npos) << ua[3];
+  EXPECT_EQ(ua[4], "not estimated (no --ensemble)");
+  EXPECT_EQ(ua[5], "not measured");
+  ASSERT_EQ(net_turn.size(), 7u);
+  EXPECT_EQ(net_turn[1], "-4.91");
+  EXPECT_EQ(net_turn[2], "± 1.5 †");  // oscillatory: a spread, marked as not a bound
+  EXPECT_NE(net_turn[3].find("half the range of the three grids"), std::string::npos);
+  ASSERT_EQ(cp.size(), 7u);
+  EXPECT_EQ(cp[2], "not estimated");
+  EXPECT_NE(cp[3].find("divergent with the grid: not estimated"), std::string::npos);
+  EXPECT_NE(b1.find("† Not a bound on the error"), std::string::npos);
   EXPECT_NE(b1.find("192, 147, 113 cells/L"), std::string::npos);
   // The predicted mean speed carries U_a's relative band: the synthetic prediction's mean speed
   // over the window times 0.0123 / 0.0918.
@@ -104,7 +138,8 @@ TEST(ReportDiscretization, VerifiedBoutShowsValuePlusMinusGciAndUnverifiedSaysSo
   ASSERT_FALSE(b2.empty());
   EXPECT_NE(b2.find("Numerical error not estimated."), std::string::npos);
   EXPECT_NE(b2.find("13–17 % below"), std::string::npos);
-  EXPECT_EQ(b2.find("<table class=\"discretization\">"), std::string::npos);
+  EXPECT_NE(b2.find("The fit's own error was not propagated either"), std::string::npos);
+  EXPECT_EQ(b2.find("<table class=\"uncertainty\">"), std::string::npos);
   fs::remove_all(run);
 }
 
@@ -112,7 +147,7 @@ TEST(ReportDiscretization, StaleFileIsNotShownAndMalformedOneNamesTheFile) {
   const fs::path run = fresh_run("stale");
   add_verification(run, false);  // result.json rewritten by a later plain run: no pointer
   std::string b1 = bout_section(slurp(koi::report::build_report(run.string()).html_path), "b1");
-  EXPECT_EQ(b1.find("<table class=\"discretization\">"), std::string::npos);
+  EXPECT_EQ(b1.find("<table class=\"uncertainty\">"), std::string::npos);
   EXPECT_NE(b1.find("Numerical error not estimated."), std::string::npos);
   EXPECT_NE(b1.find("belongs to an earlier run"), std::string::npos);
 
@@ -132,5 +167,88 @@ TEST(ReportDiscretization, StaleFileIsNotShownAndMalformedOneNamesTheFile) {
   } catch (const koi::report::ReportError& e) {
     EXPECT_NE(std::string(e.what()).find("not a koi.verification/1 file"), std::string::npos) << e.what();
   }
+  fs::remove_all(run);
+}
+
+namespace {
+
+// The 2.5 / 97.5 % quantiles of b1's ensemble.json, chosen by hand: half-widths 0.007 L/T, 0.7°
+// and 0.001 for U_a, the net turn and C_P.
+void add_ensemble_quantities(const fs::path& run, const char* kind) {
+  const fs::path file = run / "bouts" / "b1" / "sim" / "ensemble.json";
+  json e = json::parse(slurp(file));
+  e["kind"] = kind;
+  auto q = [](double nominal, double lo, double hi) {
+    return json{{"nominal", nominal}, {"mean", 0.5 * (lo + hi)}, {"sd", (hi - lo) / 4}, {"q025", lo}, {"q975", hi}, {"n", 4}};
+  };
+  e["quantities"] = {{"U_a_L_per_T", q(0.0918, 0.085, 0.099)}, {"turning_deg", q(-4.91, -5.6, -4.2)},
+                     {"C_P", q(0.014, 0.013, 0.015)}};
+  koi::write_file_atomic(file.string(), e.dump(1));
+}
+
+// The row of the bout's result table for KEY (e.g. "last_cycle.C_P"), tags stripped.
+std::string result_row(const std::string& section, const std::string& key) {
+  const size_t t = section.find("<table class=\"result\">");
+  const size_t a = section.find("<td class=\"l\">" + key + "</td>", t);
+  if (t == std::string::npos || a == std::string::npos) return "no row";
+  std::string text;
+  bool tag = false;
+  for (char ch : section.substr(a, section.find("</tr>", a) - a)) {
+    if (ch == '<') tag = true;
+    else if (ch == '>') tag = false, text += '|';
+    else if (!tag) text += ch;
+  }
+  return text;
+}
+
+}  // namespace
+
+// Issue 17: wherever the page shows a predicted number it carries its ± or says that it was not
+// estimated: the bout's table (discretization and fit), the result table, the summary and the
+// across-bouts plots' notes; a sensitivity ensemble is never shown as the fit's error.
+TEST(ReportUncertainty, EveryPredictedNumberCarriesItsErrorOrSaysItWasNotEstimated) {
+  const fs::path run = fresh_run("every");
+  synth::write_ensemble_b1(run.string());
+  add_ensemble_quantities(run, "fit");
+  add_verification(run, true);
+  std::string html = slurp(koi::report::build_report(run.string()).html_path);
+  std::string b1 = bout_section(html, "b1"), b2 = bout_section(html, "b2");
+  const std::vector<std::string> ua = row_cells(b1, "U_a_L_per_T"), cp = row_cells(b1, "C_P");
+  ASSERT_EQ(ua.size(), 7u) << b1;
+  EXPECT_EQ(ua[4], "± 0.007 (0.085 … 0.099, 4 members)");
+  ASSERT_EQ(cp.size(), 7u);
+  EXPECT_EQ(cp[4], "± 0.001 (0.013 … 0.015, 4 members)");
+  // The result table: the verified and ensembled figures with both parts, the others "not estimated".
+  EXPECT_NE(result_row(b1, "last_cycle.U_a_L_per_T").find("± 0.012 discretization, ± 0.007 fit"), std::string::npos)
+      << result_row(b1, "last_cycle.U_a_L_per_T");
+  EXPECT_NE(result_row(b1, "last_cycle.C_P").find("|± 0.001 fit|"), std::string::npos) << result_row(b1, "last_cycle.C_P");
+  EXPECT_NE(result_row(b2, "last_cycle.C_P").find("|not estimated|"), std::string::npos) << result_row(b2, "last_cycle.C_P");
+  // The summary: b1 has both parts, b2 neither, and says so.
+  const size_t s = html.find("<table id=\"summary\">");
+  const std::string summary = html.substr(s, html.find("</table>", s) - s);
+  auto summary_row = [&](const std::string& bout) {
+    const size_t a = summary.find("<td class=\"l\">" + bout + "</td>");
+    return a == std::string::npos ? std::string("no row") : summary.substr(a, summary.find("</tr>", a) - a);
+  };
+  const std::string row_b1 = summary_row("b1"), row_b2 = summary_row("b2");
+  EXPECT_EQ(row_b1.find("not estimated)"), std::string::npos) << row_b1;
+  EXPECT_NE(row_b2.find("(uncertainty not estimated)"), std::string::npos) << row_b2;
+  // Each across-bouts plot says which bouts' predicted bars hold which parts.
+  const std::string speed_svg = slurp(run / "report" / "across_speed.svg");
+  EXPECT_NE(speed_svg.find("predicted bars: fit + GCI in 1 of 2 bouts; none (not estimated) in 1 of 2 bouts"),
+            std::string::npos);
+
+  // The same members as a sensitivity ensemble: their spread is in its own column, not "(fit)".
+  add_ensemble_quantities(run, "sensitivity");
+  html = slurp(koi::report::build_report(run.string()).html_path);
+  b1 = bout_section(html, "b1");
+  const std::vector<std::string> ua_s = row_cells(b1, "U_a_L_per_T");
+  ASSERT_EQ(ua_s.size(), 7u);
+  EXPECT_EQ(ua_s[4], "not estimated (no --ensemble)");
+  EXPECT_EQ(ua_s[5], "± 0.007 (0.085 … 0.099, 4 members)");
+  EXPECT_EQ(html.find("(fit)"), std::string::npos);
+  EXPECT_NE(slurp(run / "report" / "across_speed.svg").find("predicted bars: GCI only (no fit ensemble) in 1 of 2 bouts"),
+            std::string::npos);
+  EXPECT_NE(slurp(run / "report" / "bout_b1_trajectory.svg").find("sensitivity ensemble, 4 members"), std::string::npos);
   fs::remove_all(run);
 }
