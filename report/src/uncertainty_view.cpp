@@ -175,7 +175,7 @@ void discretization_html(std::ostringstream& h, const Bout& b, const Discretizat
   h << "<table class=\"uncertainty\"><tr><th class=\"l\">predicted (" << (d.estimated ? "fine grid, " : "")
     << d.cells_per_length << " cells/L)</th><th>value</th><th>± discretization</th><th class=\"l\">convergence (observed order"
        ", extrapolated)</th><th>± fit, 95 %</th><th>± sensitivity, 95 %</th><th class=\"l\">unit</th></tr>\n";
-  bool footnote = false;
+  bool footnote = false, unbounded = false;
   for (const ReportedQuantity& rq : kReported) {
     const auto vq = d.estimated ? d.quantities.find(rq.key) : d.quantities.end();
     const VerifiedQuantity* v = vq == d.quantities.end() ? nullptr : &vq->second;
@@ -199,6 +199,7 @@ void discretization_html(std::ostringstream& h, const Bout& b, const Discretizat
         if (!band_is_a_bound(*v)) h << " <span class=\"indicative\">†</span>", footnote = true;
       } else {
         h << "not estimated";
+        unbounded = true;
       }
       h << "</td><td class=\"l\">" << esc(kind_words(v->kind));
       if (std::isfinite(v->p)) h << "; p = " << fmt(v->p, 3);
@@ -218,6 +219,10 @@ void discretization_html(std::ostringstream& h, const Bout& b, const Discretizat
     h << " cells/L), Celik et al. 2008's procedure with safety factor 1.25 (<code>sim/verification.json</code>); "
          "the finest grid is the simulation shown. ";
   }
+  if (unbounded)
+    h << "Where the discretization error is not estimated, know what the grid misses: at the default 192 cells/L "
+         "the HT case's cycle-averaged speeds are 13–17 % below those at 768 cells/L and later cycles' turns move by "
+         "degrees between grids (docs/validation.md). ";
   if (footnote)
     h << "† Not a bound on the error: at these grids the quantity oscillates with the grid or its observed order lies "
          "outside half to twice the scheme's, so the three grids are not in the asymptotic range and the band only says "

@@ -3,7 +3,22 @@
 # the same video (test_run_ensemble.sh).
 add_test(NAME app.pipeline.demo_and_rerun
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_pipeline.sh $<TARGET_FILE:koi> ${CMAKE_CURRENT_BINARY_DIR}/pipeline_run)
-set_tests_properties(app.pipeline.demo_and_rerun PROPERTIES TIMEOUT 900)
+set_tests_properties(app.pipeline.demo_and_rerun PROPERTIES TIMEOUT 900 FIXTURES_SETUP koi_pipeline_run)
+
+# Issue 17 in headless Chromium (tests/report/check_uncertainty_report.sh, skipped without
+# chromium): the report of the pipeline test's koi run --verify --ensemble 3 at 32 cells/L, and
+# (label heavy) koi run --verify --ensemble 16 on koi demo's video at the default grid, whose
+# folder is kept so that a killed run resumes (test_demo_uncertainty.sh).
+add_test(NAME app.pipeline.uncertainty_report_chromium
+         COMMAND bash ${CMAKE_SOURCE_DIR}/tests/report/check_uncertainty_report.sh ${CMAKE_CURRENT_BINARY_DIR}/pipeline_run/both
+                 ${CMAKE_CURRENT_BINARY_DIR}/pipeline_run_chromium 3)
+set_tests_properties(app.pipeline.uncertainty_report_chromium PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77
+                     FIXTURES_REQUIRED koi_pipeline_run)
+add_test(NAME app.demo_uncertainty_default_grid
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_demo_uncertainty.sh $<TARGET_FILE:koi>
+                 ${CMAKE_SOURCE_DIR}/tests/report/check_uncertainty_report.sh ${CMAKE_CURRENT_BINARY_DIR}/demo_uncertainty 16)
+set_tests_properties(app.demo_uncertainty_default_grid PROPERTIES LABELS heavy TIMEOUT 14400 SKIP_RETURN_CODE 77
+                     ENVIRONMENT "OMP_WAIT_POLICY=passive")
 
 add_test(NAME app.pipeline.real_trout
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_trout.sh $<TARGET_FILE:koi> ${KOI_SHARED_DATA_DIR} ${CMAKE_CURRENT_BINARY_DIR}/trout_run)

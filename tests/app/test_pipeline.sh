@@ -36,7 +36,7 @@ for f in verification.json result.json verify/32/result.json verify/24/result.js
   [ -s "$dir/verified/bouts/bout00/sim/$f" ] || fail "koi run --verify: missing sim/$f"
 done
 grep -q '"format": "koi.verification/1"' "$dir/verified/bouts/bout00/sim/verification.json" || fail "verification.json format"
-grep -q '<table class="discretization">' "$dir/verified/report.html" || fail "the --verify run's report has no discretization table"
+grep -q '<table class="uncertainty">' "$dir/verified/report.html" || fail "the --verify run's report has no uncertainty table"
 grep -q 'Numerical error not estimated' "$dir/run/report.html" || fail "the plain run's report does not say the error was not estimated"
 
 # Both at once (issue 17's koi run --verify --ensemble N): the ensemble runs first, then the three
@@ -49,7 +49,7 @@ for f in verification.json ensemble.json ensemble/2/result.json verify/18/result
   [ -s "$both/$f" ] || fail "koi run --verify --ensemble: missing sim/$f"
 done
 grep -q '"verification"' "$both/result.json" || fail "--verify --ensemble: result.json lost its verification block"
-grep -q '<table class="discretization">' "$dir/both/report.html" || fail "--verify --ensemble: no discretization table"
+grep -q '<table class="uncertainty">' "$dir/both/report.html" || fail "--verify --ensemble: no uncertainty table"
 grep -q "(fit)" "$dir/both/report.html" || fail "--verify --ensemble: no fit-propagated interval"
 
 # Bad input: one line naming the file, exit status 1.

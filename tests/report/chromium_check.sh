@@ -5,34 +5,20 @@
 # Exit 77 (CTest: skipped) when chromium is not installed.
 set -euo pipefail
 fixture=$1 koi=$2 work=$3
-browser=$(command -v chromium || command -v chromium-browser || true)
-if [ -z "$browser" ]; then
-  echo "SKIP: chromium is not installed (Debian: apt-get install chromium)"
-  exit 77
-fi
+source "$(dirname "$0")/chromium_lib.sh"
+chromium_find
 rm -rf "$work"
 mkdir -p "$work"
 expected=$("$fixture" "$work/run")
 "$koi" report "$work/run" -o "$work/run/report.html"
 
-# A copy of the page with a probe that counts figures, decoded images and errors into the DOM
-# (the report itself has no scripts). The error listener is registered before any image loads.
-probe='<script>var errs=[];window.addEventListener("error",function(e){errs.push(String(e.message||(e.target&&e.target.tagName)||e.type))},true);
-var ce=console.error;console.error=function(){errs.push(Array.prototype.join.call(arguments," "));ce.apply(console,arguments)};
+# The probe counts figures, decoded images and errors.
+chromium_probe "$work/run/report.html" "$chromium_error_listener"'
 window.addEventListener("load",function(){var im=Array.prototype.slice.call(document.images);
 var ok=im.filter(function(i){return i.complete&&i.naturalWidth>0}).length;var d=document.createElement("pre");d.id="probe";
 d.textContent="figures="+document.querySelectorAll("figure.koi-figure").length+" images="+im.length+" decoded="+ok+" errors="+errs.length+" ["+errs.join("; ")+"]";
-document.body.appendChild(d)});</script>'
-shopt -u patsub_replacement 2>/dev/null || true  # bash 5.2 would expand "&" in the replacement
-page=$(<"$work/run/report.html")
-printf '%s\n' "${page/<head>/<head>$probe}" > "$work/run/probe.html"
-
-flags=(--headless --no-sandbox --disable-gpu --disable-background-networking --disable-component-update
-       --disable-sync --no-first-run --user-data-dir="$work/profile" --enable-logging=stderr --v=0
-       --virtual-time-budget=15000)
-timeout 90 "$browser" "${flags[@]}" --dump-dom "file://$work/run/probe.html" > "$work/dom.html" 2> "$work/console_probe.log" || true
-timeout 90 "$browser" "${flags[@]}" --window-size=1280,900 --screenshot="$work/report_first_screen.png" \
-  "file://$work/run/report.html" > /dev/null 2> "$work/console_screenshot.log" || true
+document.body.appendChild(d)});' "$work"
+chromium_screenshot "$work/run/report.html" "$work/report_first_screen.png" 1280,900 "$work/console_screenshot.log"
 
 line=$(grep -o 'figures=[0-9]* images=[0-9]* decoded=[0-9]* errors=[0-9]* \[[^]]*\]' "$work/dom.html" || true)
 echo "probe: ${line:-<none>} (expected $expected figures)"
@@ -43,9 +29,7 @@ read -r figures images decoded errors <<<"$(echo "$line" | sed -E 's/figures=([0
 [ "${decoded:-0}" = "${images:-x}" ] && [ "${images:-0}" -ge "$expected" ] ||
   { echo "FAIL: $decoded of $images images decoded"; status=1; }
 [ "${errors:-1}" = 0 ] || { echo "FAIL: page errors: $line"; status=1; }
-# The report has no scripts, so any console message (Chromium logs them as CONSOLE lines:
-# uncaught errors, refused or failed loads) is a fault of the page.
-if grep -E 'CONSOLE|Failed to load resource|Not allowed to load' "$work"/console_*.log; then
+if chromium_console_errors "$work"; then
   echo "FAIL: console errors (above)"
   status=1
 fi

@@ -112,6 +112,8 @@ TEST(ReportDiscretization, VerifiedBoutShowsValuePlusMinusGciAndUnverifiedSaysSo
   EXPECT_EQ(cp[2], "not estimated");
   EXPECT_NE(cp[3].find("divergent with the grid: not estimated"), std::string::npos);
   EXPECT_NE(b1.find("† Not a bound on the error"), std::string::npos);
+  // C_P has no band, so the default grid's known bias is stated beside the table.
+  EXPECT_NE(b1.find("Where the discretization error is not estimated, know what the grid misses"), std::string::npos);
   EXPECT_NE(b1.find("192, 147, 113 cells/L"), std::string::npos);
   // The predicted mean speed carries U_a's relative band: the synthetic prediction's mean speed
   // over the window times 0.0123 / 0.0918.
