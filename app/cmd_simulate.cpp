@@ -101,7 +101,7 @@ void run_single(SimulateArgs& a, const Case& c, ProgressLine& progress) {
               r.resumed ? " (resumed)" : "", l.U_a_L_per_T, l.turning_deg, l.C_P, l.froude_efficiency, a.output.c_str());
   // A bare number is read as exact: say what it lacks and what the default grid is known to miss.
   std::printf("  uncertainty not estimated: --verify gives the discretization error (at 192 cells/L the HT case's U_a is "
-              "13-17 %% below 768 cells/L, docs/validation.md), --ensemble N the fit's propagated error\n");
+              "13-17 %% below 768 cells/L, docs/validation.md), --ensemble N (on a koi.fit/1) the fit's propagated error\n");
 }
 
 void run_simulate(SimulateArgs& a) {
