@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <functional>
 #include <filesystem>
 #include <sstream>
 
@@ -116,18 +117,22 @@ void add_uncertainty(const Bout& b, const Track& tracked, BoutRow& r) {
   // A sensitivity ensemble (koi simulate --sensitivity) perturbs the start by 1e-6, not the
   // kinematics by the fit's error: its spread is shown in the bout's table, never as "(fit)".
   if (b.ensemble && b.ensemble->kind != "sensitivity") {
-    std::vector<double> speed, turning;
+    std::vector<double> speed, turning, rms, heading;
     for (const Track& m : b.ensemble->tracks) {
       try {
         const TrajectoryMetrics mm = compare_tracks(tracked, m);
         speed.push_back(mm.mean_speed_predicted_L_per_T);
         turning.push_back(mm.turning_predicted_deg);
+        rms.push_back(mm.rms_distance_L);
+        heading.push_back(mm.final_heading_error_deg);
       } catch (const ReportError&) {  // a member that does not overlap the tracked bout
       }
     }
     r.ensemble_members = static_cast<int>(speed.size());
     r.speed_fit_ci_L_per_T = half_width95(speed);
     r.turning_fit_ci_deg = half_width95(turning);
+    r.rms_distance_fit_ci_L = half_width95(rms);
+    r.final_heading_fit_ci_deg = half_width95(heading);
   }
   // As the bout's table (load_discretization): a verification.json that result.json does not
   // point to belongs to an earlier run into the folder, not to the simulation shown.
@@ -166,6 +171,23 @@ void add_ensemble_band(plot::Figure& f, const Bout& b, double ox, double oy) {
     cross.x_err.push_back(e.x_half_L[i]), cross.y_err.push_back(e.y_half_L[i]);
   }
   if (!cross.x.empty()) f.series.push_back(cross);
+}
+
+void add_member_lines(plot::Figure& f, const Bout& b, const std::function<std::vector<double>(const Track&)>& y_of) {
+  if (!b.ensemble || b.ensemble->tracks.empty()) return;
+  plot::Series s;
+  s.label = (b.ensemble->kind == "sensitivity" ? "sensitivity ensemble, " : "fit ensemble, ") +
+            std::to_string(b.ensemble->tracks.size()) + " members";
+  s.color = plot::palette::orange;
+  s.line_width_px = 0.9;
+  s.opacity = 0.45;
+  for (const Track& k : b.ensemble->tracks) {
+    const std::vector<double> y = y_of(k);
+    for (size_t i = 0; i < k.t_T.size() && i < y.size(); ++i) s.x.push_back(k.t_T[i]), s.y.push_back(y[i]);
+    s.x.push_back(plot::kNaN), s.y.push_back(plot::kNaN);
+  }
+  // Behind the tracked and predicted curves, so that those stay readable.
+  f.series.insert(f.series.begin(), s);
 }
 
 std::string plus_minus(double half, const char* what, int precision) {

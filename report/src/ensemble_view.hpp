@@ -3,6 +3,7 @@
 // and, where `--verify` wrote one, the discretization error of sim/verification.json.
 #pragma once
 
+#include <functional>
 #include <map>
 #include <optional>
 #include <string>
@@ -53,6 +54,8 @@ struct BoutRow;
 void add_uncertainty(const Bout& b, const Track& tracked, BoutRow& row);
 // The members' c.m. paths and the 95 % crosses of the band, in the trajectory figure's frame.
 void add_ensemble_band(plot::Figure& f, const Bout& b, double ox, double oy);
+// The members' histories of one quantity (y_of a member's track) as faint lines, drawn first.
+void add_member_lines(plot::Figure& f, const Bout& b, const std::function<std::vector<double>(const Track&)>& y_of);
 // The agreement table: per bout and quantity, |predicted − tracked| against the combined 95 %.
 std::string agreement_html(const std::vector<BoutRow>& rows);
 // " ± 0.012 (fit)" for a finite half-width, else "".

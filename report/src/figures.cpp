@@ -200,7 +200,10 @@ std::vector<FigureOut> bout_figures(const Run& run, const Bout& b, const BoutRow
       t.marker_size_px = 2.2;
       f.series.push_back(t);
       f.series.push_back(line("predicted (simulation)", pr.t_T, speed_pr, kPredicted, Dash::solid, 2.2));
-      out.push_back(save(f, dir, stem + "speed", "Speed history, tracked versus predicted (cf. the paper's Fig. 5)."));
+      add_member_lines(f, b, [](const Track& k) { return k.speed_L_per_T; });
+      out.push_back(save(f, dir, stem + "speed",
+                         std::string("Speed history, tracked versus predicted (cf. the paper's Fig. 5)") +
+                             (b.ensemble ? "; faint: the ensemble's members." : ".")));
     }
     if (!tr.heading_deg.empty() && !pr.heading_deg.empty()) {
       Figure f = time_figure(who + ": heading", "heading (°, counter-clockwise from +x)");
@@ -221,10 +224,16 @@ std::vector<FigureOut> bout_figures(const Run& run, const Bout& b, const BoutRow
       Figure f = time_figure(who + ": turning angle", "turning angle (°, counter-clockwise > 0)");
       f.series.push_back(line("tracked", tr.t_T, turning(tr), kTracked, Dash::solid, 1.4));
       f.series.push_back(line("predicted", pr.t_T, turning(pr), kPredicted, Dash::dashed, 2.2));
-      if (row.compared)
+      add_member_lines(f, b, turning);
+      if (row.compared) {
+        std::string pm = plus_minus(row.turning_fit_ci_deg, "fit") + plus_minus(row.turning_gci_deg, "GCI");
         f.notes.push_back("turning over the window: tracked " + fmt(row.metrics.turning_tracked_deg, 3) +
-                          "°, predicted " + fmt(row.metrics.turning_predicted_deg, 3) + "°");
-      out.push_back(save(f, dir, stem + "turning", "Turning angle (heading change since the bout start)."));
+                          "°, predicted " + fmt(row.metrics.turning_predicted_deg, 3) + "°" +
+                          (pm.empty() ? " (uncertainty not estimated)" : pm));
+      }
+      out.push_back(save(f, dir, stem + "turning",
+                         std::string("Turning angle (heading change since the bout start)") +
+                             (b.ensemble ? "; faint: the ensemble's members." : ".")));
     }
   }
   // Fig. 6: hydrodynamic force and moment coefficients.

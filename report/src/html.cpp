@@ -55,6 +55,10 @@ void figure_html(std::ostringstream& h, const FigureOut& f, const std::string& l
     << esc(link + f.stem) << ".svg\">SVG</a>)</span></figcaption></figure>\n";
 }
 
+// The metrics that verification.json has no band for (the distance to the tracked path, the
+// final heading error) are shown with this: their discretization error is never estimated.
+const Discretization kNoDiscretization{};
+
 // What a predicted number lacks, said where it is shown: "" when both parts were estimated.
 std::string not_estimated(const Discretization& d, double fit_half_width) {
   const bool fit = std::isfinite(fit_half_width);
@@ -86,7 +90,11 @@ void summary_table(std::ostringstream& h, const std::vector<BoutRow>& rows, cons
       << fmt(m.turning_predicted_deg, 3) << plus_minus(disc[i], "turning_deg", m.turning_predicted_deg, false)
       << plus_minus(r.turning_fit_ci_deg, "fit") << not_estimated(disc[i], r.turning_fit_ci_deg) << "</td></tr>\n";
   }
-  h << "</table>\n";
+  h << "</table>\n<p class=\"small\">Predicted speed and turn: ± discretization (<code>--verify</code>) and ± fit "
+       "(<code>--ensemble N</code>), 95 %, where estimated. The RMS distance, the final heading error and the speed error "
+       "derive from the prediction too: each bout's section gives their fit-propagated ± where an ensemble exists; their "
+       "discretization error is not estimated (verification.json bands the final c.m. position, not the distance to the "
+       "tracked path).</p>\n";
 }
 
 void parameter_table(std::ostringstream& h, const Bout& b) {
@@ -123,9 +131,11 @@ void metrics_list(std::ostringstream& h, const BoutRow& r, const Discretization&
   const TrajectoryMetrics& m = r.metrics;
   h << "<ul class=\"metrics\"><li>common window " << fmt(m.window_start_T, 4) << " – " << fmt(m.window_end_T, 4) << " T ("
     << m.samples << " samples)</li><li>RMS distance between the c.m. trajectories: <b>" << fmt(m.rms_distance_L, 4)
-    << " L</b> (" << fmt(100 * m.rms_distance_per_path, 3) << " % of the " << fmt(m.path_length_L, 4)
+    << " L</b>" << plus_minus(r.rms_distance_fit_ci_L, "fit, 95 %") << not_estimated(kNoDiscretization, r.rms_distance_fit_ci_L)
+    << " (" << fmt(100 * m.rms_distance_per_path, 3) << " % of the " << fmt(m.path_length_L, 4)
     << " L travelled; final distance " << fmt(m.final_distance_L, 4) << " L)</li><li>final heading error: <b>"
-    << fmt(m.final_heading_error_deg, 4) << "°</b></li><li>mean speed: tracked " << fmt(m.mean_speed_tracked_L_per_T, 4)
+    << fmt(m.final_heading_error_deg, 4) << "°</b>" << plus_minus(r.final_heading_fit_ci_deg, "fit, 95 %")
+    << not_estimated(kNoDiscretization, r.final_heading_fit_ci_deg) << "</li><li>mean speed: tracked " << fmt(m.mean_speed_tracked_L_per_T, 4)
     << " L/T, predicted " << fmt(m.mean_speed_predicted_L_per_T, 4) << " L/T"
     << plus_minus(d, "U_a_L_per_T", m.mean_speed_predicted_L_per_T, true) << plus_minus(r.speed_fit_ci_L_per_T, "fit, 95 %")
     << not_estimated(d, r.speed_fit_ci_L_per_T) << ", error <b>" << fmt(m.mean_speed_error_pct, 3) << " %</b></li><li>turning angle: tracked " << fmt(m.turning_tracked_deg, 4)

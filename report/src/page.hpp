@@ -30,6 +30,9 @@ struct BoutRow {
   int ensemble_members = 0;
   double speed_fit_ci_L_per_T = kNaN, turning_fit_ci_deg = kNaN;
   double speed_gci_L_per_T = kNaN, turning_gci_deg = kNaN;
+  // The members' 95 % half-widths of the comparison's other metrics (no discretization band:
+  // verification.json holds the final position, not the distance to the tracked path).
+  double rms_distance_fit_ci_L = kNaN, final_heading_fit_ci_deg = kNaN;
 };
 
 BoutRow compare_bout(const Bout& b);

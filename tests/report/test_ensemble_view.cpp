@@ -58,6 +58,9 @@ TEST(EnsembleView, MembersGiveTheFitIntervalOverTheComparisonWindow) {
   EXPECT_NEAR(r.speed_fit_ci_L_per_T, 0.01925 * r.metrics.mean_speed_predicted_L_per_T, 1e-9);
   const double window_T = r.metrics.window_end_T - r.metrics.window_start_T;
   EXPECT_NEAR(r.turning_fit_ci_deg, 0.9625 * window_T / synth::kBoutT, 1e-6);
+  // The final heading error moves with γ_k's share at the window's end: the same quantiles.
+  EXPECT_NEAR(r.final_heading_fit_ci_deg, 0.9625 * r.metrics.window_end_T / synth::kBoutT, 1e-6);
+  EXPECT_GT(r.rms_distance_fit_ci_L, 0.0);
   // Without verification.json the predicted error bars are the fit's alone.
   EXPECT_TRUE(std::isnan(r.speed_gci_L_per_T));
   EXPECT_DOUBLE_EQ(r.speed_predicted_ci_L_per_T, r.speed_fit_ci_L_per_T);
@@ -106,6 +109,14 @@ TEST(EnsembleView, TheTrajectoryFigureShowsTheMembersAndTheBand) {
   EXPECT_NE(svg.find("95 % interval of the c.m. (fit)"), std::string::npos);
   const std::string svg2 = koi::read_file((dir / "report" / "bout_b2_trajectory.svg").string());
   EXPECT_EQ(svg2.find("fit ensemble"), std::string::npos);
+  // The members in the speed and turning histories too, and the turning note's predicted ± fit;
+  // b2, without an ensemble, says its turn's uncertainty was not estimated.
+  EXPECT_NE(koi::read_file((dir / "report" / "bout_b1_speed.svg").string()).find("fit ensemble, 4 members"), std::string::npos);
+  const std::string turn1 = koi::read_file((dir / "report" / "bout_b1_turning.svg").string());
+  EXPECT_NE(turn1.find("fit ensemble, 4 members"), std::string::npos);
+  EXPECT_NE(turn1.find("° ± 0.9"), std::string::npos);
+  EXPECT_NE(koi::read_file((dir / "report" / "bout_b2_turning.svg").string()).find("(uncertainty not estimated)"),
+            std::string::npos);
   // A malformed ensemble.json is named.
   koi::write_file_atomic((dir / "bouts" / "b1" / "sim" / "ensemble.json").string(), R"({"format": "koi.other/1"})");
   try {
