@@ -33,6 +33,37 @@ std::string kind_words(const std::string& kind) {
   return kind + ": not estimated";
 }
 
+// The quantities a bout's prediction reports, in the paper's words: the last cycle's figures of
+// result.json (for a koi run bout, its one cycle) and the c.m. at the end, the keys that
+// koi.verification/1 and koi.ensemble/1 share.
+struct ReportedQuantity {
+  const char* key;
+  const char* words;
+  const char* unit;
+};
+constexpr ReportedQuantity kReported[] = {
+    {"U_a_L_per_T", "U<sub>a</sub>, mean speed over the cycle", "L/T"},
+    {"turning_burst_deg", "θ<sub>b</sub>, turn at the burst's end", "°"},
+    {"turning_min_deg", "θ<sub>min</sub>, most clockwise heading", "°"},
+    {"turning_deg", "θ<sub>t</sub>, net turn", "°"},
+    {"C_P", "C<sub>P</sub>, power coefficient", "½ρL⁴/T³ per unit span"},
+    {"froude_efficiency", "Froude efficiency", "1"},
+    {"final_x_L", "final c.m. x (world)", "L"},
+    {"final_y_L", "final c.m. y (world)", "L"},
+};
+
+// A quantity named in a sentence, e.g. "mean speed over the cycle U<sub>a</sub>" for
+// U_a_L_per_T (the key where unknown).
+std::string sentence_words(const std::string& key) {
+  for (const ReportedQuantity& rq : kReported)
+    if (key == rq.key) {
+      const std::string w = rq.words;
+      const size_t comma = w.find(", ");
+      return comma == std::string::npos ? w : w.substr(comma + 2) + " " + w.substr(0, comma);
+    }
+  return esc(key);
+}
+
 }  // namespace
 
 Discretization load_discretization(const Bout& b) {
@@ -82,34 +113,16 @@ std::string plus_minus(const Discretization& d, const std::string& key, double s
   if (it == d.quantities.end()) return "";
   const VerifiedQuantity& q = it->second;
   if (!std::isfinite(q.band_abs))
-    return " <span class=\"small\">(discretization of " + esc(key) + ": " + esc(kind_words(q.kind)) + ")</span>";
+    return " <span class=\"small\">(discretization of " + sentence_words(key) + ": " + esc(kind_words(q.kind)) + ")</span>";
   // A relative band carries the GCI of the cycle's quantity over to the value shown (e.g. the mean
   // speed over the comparison window against the cycle-averaged U_a).
   const double band = relative && q.value != 0 ? std::abs(shown * q.band_abs / q.value) : q.band_abs;
-  return " ± " + fmt(band, precision) + " <span class=\"small\">(discretization of " + esc(key) + ": " +
+  return " ± " + fmt(band, precision) + " <span class=\"small\">(discretization of " + sentence_words(key) + ": " +
          esc(kind_words(q.kind)) + ")</span>";
 }
 
 namespace {
 
-// The quantities a bout's prediction reports, in the paper's words: the last cycle's figures of
-// result.json (for a koi run bout, its one cycle) and the c.m. at the end, the keys that
-// koi.verification/1 and koi.ensemble/1 share.
-struct ReportedQuantity {
-  const char* key;
-  const char* words;
-  const char* unit;
-};
-constexpr ReportedQuantity kReported[] = {
-    {"U_a_L_per_T", "U<sub>a</sub>, mean speed over the cycle", "L/T"},
-    {"turning_burst_deg", "θ<sub>b</sub>, turn at the burst's end", "°"},
-    {"turning_min_deg", "θ<sub>min</sub>, most clockwise heading", "°"},
-    {"turning_deg", "θ<sub>t</sub>, net turn", "°"},
-    {"C_P", "C<sub>P</sub>, power coefficient", "½ρL⁴/T³ per unit span"},
-    {"froude_efficiency", "Froude efficiency", "1"},
-    {"final_x_L", "final c.m. x (world)", "L"},
-    {"final_y_L", "final c.m. y (world)", "L"},
-};
 
 // The value the simulation shown predicts: its result.json (the fine grid's under --verify), or
 // for the final position the last timeseries row.

@@ -127,14 +127,14 @@ TEST(ReportDiscretization, VerifiedBoutShowsValuePlusMinusGciAndUnverifiedSaysSo
   char expected[32];
   std::snprintf(expected, sizeof expected, "%.2g ", predicted * 0.0123 / 0.0918);
   EXPECT_EQ(speed_line.substr(pm + std::string("L/T ± ").size(), std::string(expected).size()), expected) << speed_line;
-  EXPECT_NE(speed_line.find("discretization of U_a_L_per_T: fine-grid GCI"), std::string::npos);
+  EXPECT_NE(speed_line.find("discretization of mean speed over the cycle U<sub>a</sub>: fine-grid GCI"), std::string::npos);
   // The predicted turn carries the net turn's band, named oscillatory.
   const size_t turn = b1.find("turning angle: tracked ");
   ASSERT_NE(turn, std::string::npos);
   EXPECT_NE(b1.substr(turn, 400).find("° ± 1.5 "), std::string::npos) << b1.substr(turn, 400);
   // The agreement table carries them too.
   const size_t summary = html.find("<table id=\"summary\">");
-  EXPECT_NE(html.substr(summary, html.find("</table>", summary) - summary).find("discretization of turning_deg"),
+  EXPECT_NE(html.substr(summary, html.find("</table>", summary) - summary).find("discretization of net turn θ<sub>t</sub>"),
             std::string::npos);
   // b2 was simulated without --verify.
   ASSERT_FALSE(b2.empty());
