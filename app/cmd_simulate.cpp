@@ -32,10 +32,15 @@ void run_verify(const Case& c, const std::string& case_path, const swimmer::Simu
               r.cells[1], r.cells[2], r.wall_s);
   for (const auto& [name, q] : j.at("quantities").items()) {
     const auto num = [](const nlohmann::json& x) { return x.is_number() ? x.get<double>() : NAN; };
-    char ext[32] = "not extrapolated";
+    char ext[32] = "not extrapolated", band[32] = "not estimated";
     if (q["phi_ext"].is_number()) std::snprintf(ext, sizeof ext, "extrapolated %.5g", num(q["phi_ext"]));
-    std::printf("  %-18s %10.5g +- %-10.3g %-18s %s\n", name.c_str(), num(q["values"][0]), num(q["band_abs"]),
-                q.value("kind", "?").c_str(), ext);
+    if (q["band_abs"].is_number()) std::snprintf(band, sizeof band, "+- %.3g", num(q["band_abs"]));
+    // Only a monotonic quantity's GCI bounds the error; the oscillatory spread and the
+    // formal-order fallback do not (docs/swimmer.md, "Which bands are bounds").
+    const std::string kind = q.value("kind", "?");
+    const bool bound = kind == "monotonic" || kind == "grid_independent";
+    std::printf("  %-18s %10.5g %-16s %-18s %s%s\n", name.c_str(), num(q["values"][0]), band, kind.c_str(), ext,
+                q["band_abs"].is_number() && !bound ? ", not a bound" : "");
   }
   std::printf("wrote %s and %s/result.json\n", r.verification_path.c_str(), out.c_str());
 }

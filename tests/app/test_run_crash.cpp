@@ -44,7 +44,8 @@ std::map<std::string, std::string> comparable_folder(const fs::path& dir) {
       text = j.dump(1);
     } else if (e.path().filename() == "report.html") {
       text = std::regex_replace(text, std::regex("written [0-9-]+ [0-9:]+ UTC"), "written");
-      text = std::regex_replace(text, std::regex("<tr><td class=\"l\">wall_s(_per_T)?</td><td>[^<]*</td></tr>"), "");
+      // The result table's rows end in an uncertainty cell, empty for these.
+      text = std::regex_replace(text, std::regex("<tr><td class=\"l\">wall_s(_per_T)?</td><td>[^<]*</td><td class=\"l\"></td></tr>"), "");
       text = std::regex_replace(text, std::regex("<tr><td class=\"l\">wall time</td><td class=\"l\">[^<]*</td></tr>"), "");
     }
     files[rel] = text;
