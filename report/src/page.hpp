@@ -64,8 +64,9 @@ Discretization load_discretization(const Bout& b);  // ReportError naming a malf
 // `relative` the band is scaled by shown / fine-grid value. Empty when not estimated.
 std::string plus_minus(const Discretization& d, const std::string& key, double shown, bool relative, int precision = 2);
 // The per-bout table, or the note that the numerical error was not estimated.
-// The ± of a last-cycle quantity KEY of result.json in words ("± 0.044 discretization, ± 0.003
-// fit"), or "not estimated" (every quantity neither --verify nor --ensemble measures).
+// The ± of a last-cycle quantity KEY of result.json in words, both parts named ("± 0.044
+// discretization, ± 0.003 fit", "discretization not estimated (divergent), ± 0.003 fit"), or
+// "not estimated" when neither was (and for every figure --verify and --ensemble do not measure).
 std::string uncertainty_words(const Bout& b, const Discretization& d, const std::string& key);
 void discretization_html(std::ostringstream& h, const Bout& b, const Discretization& d);
 

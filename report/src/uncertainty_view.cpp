@@ -152,20 +152,31 @@ std::string interval95(const EnsembleQuantity& e, int precision) {
 }  // namespace
 
 std::string uncertainty_words(const Bout& b, const Discretization& d, const std::string& key) {
-  std::string out;
   bool known = false;
   for (const ReportedQuantity& rq : kReported) known = known || key == rq.key;
-  if (d.estimated && known) {
-    const auto it = d.quantities.find(key);
-    if (it != d.quantities.end() && std::isfinite(it->second.band_abs))
-      out += "± " + fmt(it->second.band_abs, 2) + " discretization" + (band_is_a_bound(it->second) ? "" : " (not a bound, †)");
+  if (!known) return "not estimated";
+  // Both parts named, so that a missing one is not hidden by the other.
+  std::string disc = d.estimated ? "discretization not estimated (not in verification.json)"
+                                 : "discretization not estimated (no --verify)";
+  bool any = false;
+  if (const auto it = d.quantities.find(key); d.estimated && it != d.quantities.end()) {
+    if (std::isfinite(it->second.band_abs)) {
+      disc = "± " + fmt(it->second.band_abs, 2) + " discretization" + (band_is_a_bound(it->second) ? "" : " (not a bound, †)");
+      any = true;
+    } else {
+      disc = "discretization not estimated (" + it->second.kind + ")";
+    }
   }
-  if (known && b.ensemble && b.ensemble->kind != "sensitivity")
+  std::string fit = "fit not estimated (no --ensemble)";
+  if (b.ensemble && b.ensemble->kind != "sensitivity")
     if (const auto it = b.ensemble->quantities.find(key); it != b.ensemble->quantities.end()) {
       const EnsembleQuantity& e = it->second;
-      if (std::isfinite(e.q025) && std::isfinite(e.q975)) out += (out.empty() ? "" : ", ") + ("± " + fmt(0.5 * (e.q975 - e.q025), 2) + " fit");
+      if (std::isfinite(e.q025) && std::isfinite(e.q975)) {
+        fit = "± " + fmt(0.5 * (e.q975 - e.q025), 2) + " fit";
+        any = true;
+      }
     }
-  return out.empty() ? "not estimated" : out;
+  return any ? disc + ", " + fit : "not estimated";
 }
 
 void discretization_html(std::ostringstream& h, const Bout& b, const Discretization& d) {

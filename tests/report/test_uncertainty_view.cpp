@@ -223,7 +223,9 @@ TEST(ReportUncertainty, EveryPredictedNumberCarriesItsErrorOrSaysItWasNotEstimat
   // The result table: the verified and ensembled figures with both parts, the others "not estimated".
   EXPECT_NE(result_row(b1, "last_cycle.U_a_L_per_T").find("± 0.012 discretization, ± 0.007 fit"), std::string::npos)
       << result_row(b1, "last_cycle.U_a_L_per_T");
-  EXPECT_NE(result_row(b1, "last_cycle.C_P").find("|± 0.001 fit|"), std::string::npos) << result_row(b1, "last_cycle.C_P");
+  // C_P's discretization is divergent in b1's verification.json: said beside its fit part.
+  EXPECT_NE(result_row(b1, "last_cycle.C_P").find("|discretization not estimated (divergent), ± 0.001 fit|"),
+            std::string::npos) << result_row(b1, "last_cycle.C_P");
   EXPECT_NE(result_row(b2, "last_cycle.C_P").find("|not estimated|"), std::string::npos) << result_row(b2, "last_cycle.C_P");
   // The summary: b1 has both parts, b2 neither, and says so.
   const size_t s = html.find("<table id=\"summary\">");
