@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <functional>
 #include <filesystem>
 #include <sstream>
 
@@ -67,6 +68,14 @@ std::optional<BoutEnsemble> load_ensemble(const std::string& sim_dir, double T_s
   e.kind = j.value("kind", "");
   e.members = j.value("members", 0);
   e.members_ok = j.value("members_ok", 0);
+  if (j.contains("quantities") && j["quantities"].is_object())
+    for (const auto& [key, q] : j["quantities"].items()) {
+      EnsembleQuantity s;
+      s.nominal = num(q, "nominal"), s.mean = num(q, "mean"), s.sd = num(q, "sd");
+      s.q025 = num(q, "q025"), s.q975 = num(q, "q975");
+      s.n = q.is_object() && q.contains("n") && q["n"].is_number_integer() ? q["n"].get<int>() : 0;
+      e.quantities[key] = s;
+    }
   if (j.contains("member_list") && j["member_list"].is_array())
     for (const json& m : j["member_list"]) {
       if (!m.is_object() || m.value("status", "") != "ok" || !m.contains("dir") || !m["dir"].is_string()) continue;
@@ -105,21 +114,30 @@ DiscretizationBand load_discretization_band(const std::string& sim_dir) {
 
 void add_uncertainty(const Bout& b, const Track& tracked, BoutRow& r) {
   if (!r.compared) return;
-  if (b.ensemble) {
-    std::vector<double> speed, turning;
+  // A sensitivity ensemble (koi simulate --sensitivity) perturbs the start by 1e-6, not the
+  // kinematics by the fit's error: its spread is shown in the bout's table, never as "(fit)".
+  if (b.ensemble && b.ensemble->kind != "sensitivity") {
+    std::vector<double> speed, turning, rms, heading;
     for (const Track& m : b.ensemble->tracks) {
       try {
         const TrajectoryMetrics mm = compare_tracks(tracked, m);
         speed.push_back(mm.mean_speed_predicted_L_per_T);
         turning.push_back(mm.turning_predicted_deg);
+        rms.push_back(mm.rms_distance_L);
+        heading.push_back(mm.final_heading_error_deg);
       } catch (const ReportError&) {  // a member that does not overlap the tracked bout
       }
     }
     r.ensemble_members = static_cast<int>(speed.size());
     r.speed_fit_ci_L_per_T = half_width95(speed);
     r.turning_fit_ci_deg = half_width95(turning);
+    r.rms_distance_fit_ci_L = half_width95(rms);
+    r.final_heading_fit_ci_deg = half_width95(heading);
   }
-  const DiscretizationBand d = load_discretization_band((fs::path(b.dir) / "sim").string());
+  // As the bout's table (load_discretization): a verification.json that result.json does not
+  // point to belongs to an earlier run into the folder, not to the simulation shown.
+  const bool verified = b.result && b.result->is_object() && b.result->contains("verification");
+  const DiscretizationBand d = verified ? load_discretization_band((fs::path(b.dir) / "sim").string()) : DiscretizationBand{};
   r.speed_gci_L_per_T = d.speed_fraction * r.metrics.mean_speed_predicted_L_per_T;
   r.turning_gci_deg = d.turning_deg;
   if (const double c = rss({r.speed_fit_ci_L_per_T, r.speed_gci_L_per_T}); std::isfinite(c)) r.speed_predicted_ci_L_per_T = c;
@@ -130,7 +148,8 @@ void add_ensemble_band(plot::Figure& f, const Bout& b, double ox, double oy) {
   if (!b.ensemble || b.ensemble->tracks.empty()) return;
   const BoutEnsemble& e = *b.ensemble;
   plot::Series paths;
-  paths.label = "fit ensemble, " + std::to_string(e.tracks.size()) + " members";
+  paths.label = (e.kind == "sensitivity" ? "sensitivity ensemble, " : "fit ensemble, ") + std::to_string(e.tracks.size()) +
+                " members";
   paths.color = plot::palette::orange;
   paths.line_width_px = 0.9;
   paths.opacity = 0.45;
@@ -140,7 +159,7 @@ void add_ensemble_band(plot::Figure& f, const Bout& b, double ox, double oy) {
   }
   f.series.push_back(paths);
   plot::Series cross;
-  cross.label = "95 % interval of the c.m. (fit)";
+  cross.label = e.kind == "sensitivity" ? "95 % interval of the c.m. (sensitivity)" : "95 % interval of the c.m. (fit)";
   cross.color = plot::palette::orange;
   cross.line_width_px = 0;
   cross.marker = plot::Marker::diamond;
@@ -152,6 +171,23 @@ void add_ensemble_band(plot::Figure& f, const Bout& b, double ox, double oy) {
     cross.x_err.push_back(e.x_half_L[i]), cross.y_err.push_back(e.y_half_L[i]);
   }
   if (!cross.x.empty()) f.series.push_back(cross);
+}
+
+void add_member_lines(plot::Figure& f, const Bout& b, const std::function<std::vector<double>(const Track&)>& y_of) {
+  if (!b.ensemble || b.ensemble->tracks.empty()) return;
+  plot::Series s;
+  s.label = (b.ensemble->kind == "sensitivity" ? "sensitivity ensemble, " : "fit ensemble, ") +
+            std::to_string(b.ensemble->tracks.size()) + " members";
+  s.color = plot::palette::orange;
+  s.line_width_px = 0.9;
+  s.opacity = 0.45;
+  for (const Track& k : b.ensemble->tracks) {
+    const std::vector<double> y = y_of(k);
+    for (size_t i = 0; i < k.t_T.size() && i < y.size(); ++i) s.x.push_back(k.t_T[i]), s.y.push_back(y[i]);
+    s.x.push_back(plot::kNaN), s.y.push_back(plot::kNaN);
+  }
+  // Behind the tracked and predicted curves, so that those stay readable.
+  f.series.insert(f.series.begin(), s);
 }
 
 std::string plus_minus(double half, const char* what, int precision) {

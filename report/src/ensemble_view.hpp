@@ -3,6 +3,8 @@
 // and, where `--verify` wrote one, the discretization error of sim/verification.json.
 #pragma once
 
+#include <functional>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -14,10 +16,17 @@
 
 namespace koi::report::detail {
 
+// One reported quantity over the members (koi.ensemble/1's quantities.<q>: the last cycle's).
+struct EnsembleQuantity {
+  double nominal = kNaN, mean = kNaN, sd = kNaN, q025 = kNaN, q975 = kNaN;
+  int n = 0;
+};
+
 struct BoutEnsemble {
   std::string path;  // sim/ensemble.json
   std::string kind;  // "fit" or "sensitivity"
   int members = 0, members_ok = 0;
+  std::map<std::string, EnsembleQuantity> quantities;
   std::vector<Track> tracks;  // the finished members, t in the bout's fitted T
   // The c.m. band (world L) at times t_T: the members' mean and the 95 % interval's half-widths
   // ((q975 − q025) / 2 of ensemble.json).
@@ -45,6 +54,8 @@ struct BoutRow;
 void add_uncertainty(const Bout& b, const Track& tracked, BoutRow& row);
 // The members' c.m. paths and the 95 % crosses of the band, in the trajectory figure's frame.
 void add_ensemble_band(plot::Figure& f, const Bout& b, double ox, double oy);
+// The members' histories of one quantity (y_of a member's track) as faint lines, drawn first.
+void add_member_lines(plot::Figure& f, const Bout& b, const std::function<std::vector<double>(const Track&)>& y_of);
 // The agreement table: per bout and quantity, |predicted − tracked| against the combined 95 %.
 std::string agreement_html(const std::vector<BoutRow>& rows);
 // " ± 0.012 (fit)" for a finite half-width, else "".

@@ -30,6 +30,9 @@ struct BoutRow {
   int ensemble_members = 0;
   double speed_fit_ci_L_per_T = kNaN, turning_fit_ci_deg = kNaN;
   double speed_gci_L_per_T = kNaN, turning_gci_deg = kNaN;
+  // The members' 95 % half-widths of the comparison's other metrics (no discretization band:
+  // verification.json holds the final position, not the distance to the tracked path).
+  double rms_distance_fit_ci_L = kNaN, final_heading_fit_ci_deg = kNaN;
 };
 
 BoutRow compare_bout(const Bout& b);
@@ -65,6 +68,10 @@ Discretization load_discretization(const Bout& b);  // ReportError naming a malf
 // `relative` the band is scaled by shown / fine-grid value. Empty when not estimated.
 std::string plus_minus(const Discretization& d, const std::string& key, double shown, bool relative, int precision = 2);
 // The per-bout table, or the note that the numerical error was not estimated.
+// The ± of a last-cycle quantity KEY of result.json in words, both parts named ("± 0.044
+// discretization, ± 0.003 fit", "discretization not estimated (divergent), ± 0.003 fit"), or
+// "not estimated" when neither was (and for every figure --verify and --ensemble do not measure).
+std::string uncertainty_words(const Bout& b, const Discretization& d, const std::string& key);
 void discretization_html(std::ostringstream& h, const Bout& b, const Discretization& d);
 
 }  // namespace koi::report::detail
