@@ -29,6 +29,7 @@ class PoissonSolver {
   // True if this solver uses the transform-in-x, tridiagonal-in-y path.
   bool tridiagonal_in_y() const { return !thomas_.empty(); }
   double* buffer() { return buffer_; }
+  size_t size() const { return static_cast<size_t>(nx_) * ny_; }
 
  private:
   int nx_, ny_;

@@ -87,7 +87,7 @@ RefinedSimulation::RefinedSimulation(RefinedConfig config)
         }
     }
   }
-  poisson_ = std::make_unique<CompositePoisson>(grid_, cfg_.poisson_tolerance);
+  poisson_ = std::make_unique<CompositePoisson>(grid_, cfg_.poisson_tolerance, 200, cfg_.poisson_method);
 }
 
 RefinedSimulation::~RefinedSimulation() = default;

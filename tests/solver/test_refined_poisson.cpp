@@ -157,6 +157,34 @@ TEST(RefinedPoisson, CoarseFineFluxIsTheSameFromBothSides) {
   }
 }
 
+// The direct (capacitance-matrix) solve against stage 1's GMRES with the FFT sweep, an
+// iteration that only ever applies the composite operator: the same φ for every kind of side
+// (outflow: B invertible; closed and periodic: the regularized singular base), 2 and 3 levels,
+// and the direct solve meets the tolerance without a GMRES iteration.
+TEST(RefinedPoisson, CapacitanceSolveAgreesWithGmres) {
+  for (Side side : {Side::outflow, Side::inflow, Side::periodic})
+    for (int levels : {2, 3}) {
+      SCOPED_TRACE(testing::Message() << "side " << static_cast<int>(side) << ", levels " << levels);
+      CompositeGrid grid(unit_square(48, side), patches(48, levels));
+      std::mt19937 rng(7);
+      std::normal_distribution<double> n01;
+      Eigen::VectorXd f(grid.cells().size());
+      for (auto& x : f) x = n01(rng);
+      CompositePoisson direct(grid, 1e-12, 200, CompositeMethod::capacitance);
+      CompositePoisson iterative(grid, 1e-12, 400, CompositeMethod::gmres_sweep);
+      const Eigen::VectorXd a = direct.solve(f), b = iterative.solve(f);
+      const double diff = (a - b).lpNorm<Eigen::Infinity>() / b.lpNorm<Eigen::Infinity>();
+      std::printf("side %d, %d levels: capacitance %d rows, residual %.2e, %d GMRES iterations; GMRES %d "
+                  "iterations; max |difference| / max |phi| %.2e\n",
+                  static_cast<int>(side), levels, direct.capacitance_size(), direct.last_relative_residual(),
+                  direct.last_iterations(), iterative.last_iterations(), diff);
+      EXPECT_GT(direct.capacitance_size(), 0);
+      EXPECT_EQ(direct.last_iterations(), 0);
+      EXPECT_LT(direct.last_relative_residual(), 1e-12);
+      EXPECT_LT(diff, 1e-9);
+    }
+}
+
 TEST(RefinedPoisson, PatchesThatAreNotNestedAndBadFluidsAreRefused) {
   SolverConfig base = unit_square(32, Side::outflow);
   try {

@@ -98,37 +98,61 @@ class CompositeGrid {
   bool singular_ = false;
 };
 
-// Solves the composite L φ = f (CompositeGrid::laplacian) by GMRES, preconditioned by one sweep
-// of direct FFT solves from the base up: the base window's own solve (PoissonSolver) on f
-// averaged into the covered cells, then on each patch a solve with the level below's answer
-// as its edge value.
+// How CompositePoisson solves L φ = f.
+enum class CompositeMethod {
+  // Direct: the composite operator is the block-diagonal FFT operator of the levels' whole
+  // rectangles plus a correction in the rows beside each coarse–fine edge; the Sherman–
+  // Morrison–Woodbury formula with that correction's capacitance matrix (dense, factored once
+  // per layout) gives the exact solve: two FFT sweeps and one dense triangular solve.
+  capacitance,
+  // GMRES(20) right-preconditioned by one sweep of FFT solves from the base up (stage 1).
+  gmres_sweep,
+};
+
+// Solves the composite L φ = f (CompositeGrid::laplacian) to a relative residual. The
+// capacitance method checks its residual and, should round-off leave it above the tolerance,
+// finishes with GMRES preconditioned by itself; gmres_sweep iterates from the start (below).
 class CompositePoisson {
  public:
-  CompositePoisson(const CompositeGrid& grid, double relative_tolerance = 1e-10, int max_iterations = 200);
+  CompositePoisson(const CompositeGrid& grid, double relative_tolerance = 1e-10, int max_iterations = 200,
+                   CompositeMethod method = CompositeMethod::capacitance);
   ~CompositePoisson();
   CompositePoisson(const CompositePoisson&) = delete;
   CompositePoisson& operator=(const CompositePoisson&) = delete;
-  // Returns φ (one value per valid cell), starting from initial_guess if given (a time step's
-  // previous φ: fewer iterations). A singular problem: f's area-weighted mean is removed
-  // first, and φ has zero mean. Throws std::runtime_error when it does not converge.
+  // Returns φ (one value per valid cell). gmres_sweep starts from initial_guess if given (a
+  // time step's previous φ: fewer iterations); the direct method needs none and ignores it, so
+  // its answer does not depend on the previous step. A singular problem: f's area-weighted
+  // mean is removed first, and φ has zero mean. Throws std::runtime_error when it does not
+  // converge.
   Eigen::VectorXd solve(const Eigen::VectorXd& f, const Eigen::VectorXd* initial_guess = nullptr);
+  // GMRES iterations of the last solve (0: the direct solve met the tolerance by itself).
   int last_iterations() const { return iterations_; }
   double last_relative_residual() const { return residual_; }
+  // The capacitance matrix's size (rows beside the coarse–fine edges) and the CPU seconds its
+  // set-up took (0 for gmres_sweep).
+  int capacitance_size() const;
+  double setup_cpu_s() const;
 
  private:
   void precondition(const Eigen::VectorXd& r, Eigen::VectorXd& z);
+  void sweep(const Eigen::VectorXd& r, Eigen::VectorXd& z);
+  void direct(const Eigen::VectorXd& r, Eigen::VectorXd& z);
+  void build_capacitance();
+  Eigen::VectorXd gmres(const Eigen::VectorXd& f, Eigen::VectorXd x);
   struct Impl;
   const CompositeGrid& grid_;
   std::unique_ptr<Impl> impl_;
   double tolerance_;
   int max_iterations_, iterations_ = 0;
   double residual_ = 0.0;
+  CompositeMethod method_;
 };
 
 struct RefinedConfig {
   SolverConfig base;               // the base window; its cfl, fourier and fixed_dt_s apply to the finest h
   std::vector<PatchBox> patches;   // level 1, 2, …: each in the cells of the level below
   double poisson_tolerance = 1e-10;  // relative residual of each projection
+  CompositeMethod poisson_method = CompositeMethod::capacitance;
 };
 
 // CPU seconds (all threads) spent in each part of the steps so far (docs/benchmarks.md,
