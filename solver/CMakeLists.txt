@@ -7,6 +7,7 @@ add_library(koi_solver
   src/composite_poisson.cpp
   src/refined_simulation.cpp
   src/simulation.cpp
+  src/penalization.cpp
   src/sampling.cpp
   src/bodies.cpp
   src/output.cpp

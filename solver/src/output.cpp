@@ -88,6 +88,10 @@ void ForceLog::record(const Simulation& sim) {
     rows_.push_back({sim.time_s(), sim.step_count(), sim.last_step().dt_s, b, sim.forces()[b]});
 }
 
+void ForceLog::record(const StepInfo& step, const std::vector<BodyForces>& forces) {
+  for (size_t b = 0; b < forces.size(); ++b) rows_.push_back({step.time_s, step.step, step.dt_s, static_cast<int>(b), forces[b]});
+}
+
 std::string ForceLog::csv() const {
   std::string out =
       "time_s,step,dt_s,body,Fx_penalization_N_per_m,Fy_penalization_N_per_m,M_penalization_N,"

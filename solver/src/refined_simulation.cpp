@@ -1,6 +1,7 @@
 // The time step on the composite grid: every level with the uniform solver's advection and
-// diffusion (mac_grid.hpp), one Δt for all, Heun's two stages, each closed by the composite
-// projection (docs/solver.md, "Refined grid").
+// diffusion (mac_grid.hpp), one Δt for all, Heun's two stages, each closed by the penalization
+// of the bodies on the finest level (penalization.hpp) and the composite projection
+// (docs/solver.md, "Refined grid").
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -12,6 +13,7 @@
 
 #include "koi/refined_grid.hpp"
 #include "mac_grid.hpp"
+#include "penalization.hpp"
 
 namespace koi::solver {
 namespace {
@@ -49,10 +51,11 @@ struct RefinedSimulation::Level {
 };
 
 RefinedSimulation::RefinedSimulation(RefinedConfig config)
-    : cfg_(std::move(config)), grid_(cfg_.base, cfg_.patches) {
+    : cfg_(std::move(config)), grid_(cfg_.base, cfg_.patches), scratch_(std::make_unique<detail::PlacementScratch>()) {
   const SolverConfig& c = cfg_.base;
   if (!(c.kinematic_viscosity_m2_s >= 0) || !(c.density_kg_m3 > 0) || !(cfg_.poisson_tolerance > 0))
     throw std::invalid_argument("refined solver: density and Poisson tolerance must be positive, viscosity non-negative");
+  if (c.follow_body >= 0) throw std::invalid_argument("refined solver: the window cannot follow a body on the refined grid yet");
   if (c.threads > 0) omp_set_num_threads(c.threads);
   levels_.resize(grid_.levels());
   for (int l = 0; l < grid_.levels(); ++l) {
@@ -146,10 +149,16 @@ Eigen::VectorXd RefinedSimulation::face_velocities() const {
 // L φ = D u, u ← u − G φ with the composite operators; D u is then zero on every valid cell of
 // every level to the solve's tolerance, and the coarse faces on a patch's edge, averaged down
 // after, carry what the fine faces carry.
-void RefinedSimulation::project(double pressure_scale, int stage) {
+// A body's deformation keeps its divergence χ∇·u_def inside it (as on the uniform grid).
+void RefinedSimulation::project(double pressure_scale, int stage, bool accumulate) {
   Eigen::VectorXd U = face_velocities();
   const Eigen::VectorXd* guess = stage >= 0 ? &last_phi_[stage] : nullptr;
-  const Eigen::VectorXd phi = poisson_->solve(grid_.divergence() * U, guess);
+  Eigen::VectorXd rhs = grid_.divergence() * U;
+  const int finest = grid_.levels() - 1;
+  const int fnx = grid_.level(finest).nx;
+  for (const auto& f : faces_)
+    for (const auto& [cell, div] : f.deformation_divergence) rhs[grid_.cell_index(finest, cell % fnx, cell / fnx)] -= div;
+  const Eigen::VectorXd phi = poisson_->solve(rhs, guess);
   if (stage >= 0) last_phi_[stage] = phi;
   U -= grid_.gradient() * phi;
   const auto& faces = grid_.faces();
@@ -160,7 +169,10 @@ void RefinedSimulation::project(double pressure_scale, int stage) {
   }
   ++timings_.projections;
   timings_.poisson_iterations += poisson_->last_iterations();
-  if (pressure_scale != 0.0) pressure_ = pressure_scale * phi;
+  if (pressure_scale != 0.0) {
+    if (accumulate && pressure_.size() == phi.size()) pressure_ += pressure_scale * phi;
+    else pressure_ = pressure_scale * phi;
+  }
 }
 
 void RefinedSimulation::set_velocity(const std::function<Vec2(const Vec2&)>& vel) {
@@ -179,8 +191,25 @@ void RefinedSimulation::set_velocity(const std::function<Vec2(const Vec2&)>& vel
   fill_ghosts();
 }
 
+// Penalize → project, repeated SolverConfig::penalization_passes times with bodies (the
+// uniform solver's Simulation::constrain); the pressure is the sum of the passes' φ.
+void RefinedSimulation::constrain(double dt, double force_weight, double pressure_scale, int stage) {
+  const int passes = bodies_.empty() ? 1 : std::max(1, cfg_.base.penalization_passes);
+  Level& F = levels_.back();
+  const double h = grid_.level(grid_.levels() - 1).h_m;
+  for (int k = 0; k < passes; ++k) {
+    const double t0 = cpu_seconds();
+    for (size_t b = 0; b < bodies_.size(); ++b)
+      detail::penalize_body(*bodies_[b], faces_[b], h, cfg_.base, F.u, F.v, dt, force_weight, forces_[b]);
+    const double t1 = cpu_seconds();
+    timings_.bodies_s += t1 - t0;
+    project(pressure_scale, stage, k > 0);
+    timings_.project_s += cpu_seconds() - t1;
+  }
+}
+
 // One Heun stage on every level: u₁ = uⁿ + Δt R(uⁿ), or uⁿ⁺¹ = ½uⁿ + ½(u₁ + Δt R(u₁)); then the
-// composite projection (its φ is ½Δt pⁿ⁺¹/ρ in the second stage).
+// penalization and the composite projection (its φ is ½Δt pⁿ⁺¹/ρ in the second stage).
 void RefinedSimulation::stage(double dt, bool second) {
   double t0 = cpu_seconds();
   const double nu = cfg_.base.kinematic_viscosity_m2_s;
@@ -199,11 +228,9 @@ void RefinedSimulation::stage(double dt, bool second) {
       }
     }
   }
-  double t1 = cpu_seconds();
-  timings_.advect_diffuse_s += t1 - t0;
-  project(second ? 2.0 * cfg_.base.density_kg_m3 / dt : 0.0, second ? 1 : 0);
-  double t2 = cpu_seconds();
-  timings_.project_s += t2 - t1;
+  timings_.advect_diffuse_s += cpu_seconds() - t0;
+  constrain(dt, second ? 1.0 : 0.5, second ? 2.0 * cfg_.base.density_kg_m3 / dt : 0.0, second ? 1 : 0);
+  const double t2 = cpu_seconds();
   average_down();
   fill_ghosts();
   timings_.levels_s += cpu_seconds() - t2;
@@ -213,7 +240,7 @@ double RefinedSimulation::compute_dt() const {
   const SolverConfig& c = cfg_.base;
   if (c.fixed_dt_s > 0) return c.fixed_dt_s;
   const double h = grid_.level(grid_.levels() - 1).h_m;
-  double umax = c.free_stream_m_per_s.norm();
+  double umax = std::max(c.free_stream_m_per_s.norm(), detail::body_speed_bound(bodies_));
   for (const Level& L : levels_)
     for (size_t k = 0; k < L.u.size(); ++k) umax = std::max({umax, std::abs(L.u[k]), std::abs(L.v[k])});
   double dt = c.max_dt_s;
@@ -228,12 +255,26 @@ double RefinedSimulation::compute_dt() const {
 }
 
 StepInfo RefinedSimulation::step() {
+  for (auto& b : bodies_) b->set_time(time_s_);
   const double dt = compute_dt();
+  // The bodies at the time the stages produce, as on the uniform grid.
+  for (auto& b : bodies_) b->set_time(time_s_ + dt);
+  place_bodies();
+  for (BodyForces& f : forces_) f = BodyForces{};
   for (Level& L : levels_) L.u0 = L.u, L.v0 = L.v;
   stage(dt, false);
   stage(dt, true);
   time_s_ += dt;
   ++step_;
+  const double h2 = grid_.level(grid_.levels() - 1).h_m * grid_.level(grid_.levels() - 1).h_m;
+  for (size_t b = 0; b < bodies_.size(); ++b) {
+    forces_[b].motion = bodies_[b]->rigid_motion();
+    double au = 0, av = 0;
+    for (const auto& s : faces_[b].u) au += s.chi;
+    for (const auto& s : faces_[b].v) av += s.chi;
+    forces_[b].area_m2 = au * h2;
+    forces_[b].area_y_m2 = av * h2;
+  }
   double umax = 0.0;
   for (const Level& L : levels_)
     for (size_t k = 0; k < L.u.size(); ++k) umax = std::max({umax, std::abs(L.u[k]), std::abs(L.v[k])});
@@ -249,6 +290,55 @@ StepInfo RefinedSimulation::step() {
   }
   info_.max_divergence_per_s = max_divergence();
   return info_;
+}
+
+int RefinedSimulation::add_body(std::unique_ptr<Body> body) {
+  if (bodies_.size() >= 100) throw std::invalid_argument("refined solver: too many bodies");
+  body->set_time(time_s_);
+  bodies_.push_back(std::move(body));
+  faces_.emplace_back();
+  forces_.emplace_back();
+  return static_cast<int>(bodies_.size()) - 1;
+}
+
+// χ on the finest level's faces. A body whose mollified edge came within kBodyMargin fine cells
+// of that level's edge would be penalized on faces the coarse level also carries (or not at
+// all), so it is refused instead.
+void RefinedSimulation::place_bodies() {
+  const double t0 = cpu_seconds();
+  const int finest = grid_.levels() - 1;
+  const LevelGeometry& g = grid_.level(finest);
+  const SolverConfig& c = cfg_.base;
+  const double reach = (c.mollification_cells + 2.0 + kBodyMargin) * g.h_m;
+  const Vec2 lo = g.origin_m, hi = g.origin_m + g.h_m * Vec2(g.nx, g.ny);
+  for (size_t b = 0; b < bodies_.size(); ++b) {
+    const Box box = bodies_[b]->bounds();
+    if (finest > 0 && (box.lo_m.x() - reach < lo.x() || box.lo_m.y() - reach < lo.y() || box.hi_m.x() + reach > hi.x() ||
+                       box.hi_m.y() + reach > hi.y())) {
+      char msg[400];
+      std::snprintf(msg, sizeof msg,
+                    "refined solver: body %zu (%s) at t = %.6g s covers [%.4g, %.4g] × [%.4g, %.4g] m, which with its edge "
+                    "and %d cells does not fit in the finest level's [%.4g, %.4g] × [%.4g, %.4g] m; enlarge the finest patch",
+                    b, bodies_[b]->name().c_str(), time_s_, box.lo_m.x(), box.hi_m.x(), box.lo_m.y(),
+                    box.hi_m.y(), kBodyMargin, lo.x(), hi.x(), lo.y(), hi.y());
+      throw std::runtime_error(msg);
+    }
+    detail::place_body(*bodies_[b], {levels_.back().layout, g.h_m, g.origin_m}, c, faces_[b], *scratch_);
+  }
+  timings_.bodies_s += cpu_seconds() - t0;
+}
+
+Vec2 RefinedSimulation::total_momentum_m3_per_s() const {
+  const LevelGeometry& g = grid_.level(0);
+  const Level& B = levels_[0];
+  // Row by row in a fixed order, as the uniform solver's sum: the same at any thread count.
+  Vec2 m(0.0, 0.0);
+  for (int j = 0; j < g.ny; ++j) {
+    Vec2 row(0.0, 0.0);
+    for (int i = 0; i < g.nx; ++i) row += Vec2(B.u[B.layout.idx(i, j)], B.v[B.layout.idx(i, j)]);
+    m += row;
+  }
+  return m * g.h_m * g.h_m;
 }
 
 double RefinedSimulation::face_velocity(int level, int component, int i, int j) const {

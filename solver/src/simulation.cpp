@@ -7,29 +7,18 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
-#include <numbers>
 
 #include <omp.h>
 
 #include "koi/solver.hpp"
 #include "mac_grid.hpp"
+#include "penalization.hpp"
 #include "poisson.hpp"
 
 namespace koi::solver {
-namespace {
 
-// Mollified Heaviside of the signed distance over ±eps (Gazzola et al. 2011, Eq. 8 family).
-inline double mollify(double sd, double eps) {
-  if (sd <= -eps) return 1.0;
-  if (sd >= eps) return 0.0;
-  double r = sd / eps;
-  return 0.5 * (1.0 - r - std::sin(std::numbers::pi * r) / std::numbers::pi);
-}
-
-
-}  // namespace
-
-Simulation::Simulation(SolverConfig config) : cfg_(std::move(config)) {
+Simulation::Simulation(SolverConfig config)
+    : cfg_(std::move(config)), scratch_(std::make_unique<detail::PlacementScratch>()) {
   const auto& c = cfg_;
   if (c.nx < 8 || c.ny < 8) throw std::invalid_argument("solver: the grid needs at least 8×8 cells");
   if (!(c.h_m > 0) || !(c.kinematic_viscosity_m2_s >= 0) || !(c.density_kg_m3 > 0))
@@ -95,144 +84,19 @@ void Simulation::rhs(const std::vector<double>& u, const std::vector<double>& v,
 
 // χ and the deformation velocity on the faces near each body.
 void Simulation::place_bodies() {
-  const double h = cfg_.h_m, x0 = cfg_.origin_m.x(), y0 = cfg_.origin_m.y();
-  const double eps = cfg_.mollification_cells * h, margin = eps + 2.0 * h;
-  const double shift = cfg_.interface_shift_cells * h;
-  std::vector<Vec2> pts, vel;
-  std::vector<double> sd;
-  for (size_t b = 0; b < bodies_.size(); ++b) {
-    Box box = bodies_[b]->bounds();
-    auto& out = faces_[b];
-    for (int comp = 0; comp < 2; ++comp) {
-      // Face (i, j) of component comp sits at (i + 0.5·comp', j + 0.5·(1 − comp)) h, comp' = comp.
-      const double ox = comp == 0 ? 0.0 : 0.5, oy = comp == 0 ? 0.5 : 0.0;
-      const int i0 = comp == 0 ? ui0_ : vi0_, i1 = comp == 0 ? ui1_ : vi1_;
-      const int j0 = comp == 0 ? uj0_ : vj0_, j1 = comp == 0 ? uj1_ : vj1_;
-      const int ia = std::max(i0, static_cast<int>(std::floor((box.lo_m.x() - margin - x0) / h - ox)));
-      const int ib = std::min(i1, static_cast<int>(std::ceil((box.hi_m.x() + margin - x0) / h - ox)));
-      const int ja = std::max(j0, static_cast<int>(std::floor((box.lo_m.y() - margin - y0) / h - oy)));
-      const int jb = std::min(j1, static_cast<int>(std::ceil((box.hi_m.y() + margin - y0) / h - oy)));
-      pts.clear();
-      for (int j = ja; j <= jb; ++j)
-        for (int i = ia; i <= ib; ++i) pts.emplace_back(x0 + (i + ox) * h, y0 + (j + oy) * h);
-      sd.assign(pts.size(), 0.0);
-      vel.assign(pts.size(), Vec2::Zero());
-      if (!pts.empty()) bodies_[b]->sample(pts, sd, vel);
-      auto& list = comp == 0 ? out.u : out.v;
-      list.clear();
-      size_t n = 0;
-      for (int j = ja; j <= jb; ++j)
-        for (int i = ia; i <= ib; ++i, ++n) {
-          double chi = mollify(sd[n] + shift, eps);
-          if (chi <= 0.0) continue;
-          list.push_back({idx(i, j), static_cast<float>(chi), 0.0f, pts[n].x(), pts[n].y(), vel[n][comp]});
-        }
-    }
-    deformation_divergence(b);
-  }
-}
-
-// χ_c ∇·u_def on the cells whose four faces all belong to body b, χ_c the smallest face χ.
-void Simulation::deformation_divergence(size_t b) {
-  auto& out = faces_[b];
-  out.deformation_divergence.clear();
-  if (out.u.empty() || out.v.empty()) return;
-  const size_t n = static_cast<size_t>(stride_) * rows_;
-  if (chi_scratch_u_.size() != n) {
-    chi_scratch_u_.assign(n, 0.0f), chi_scratch_v_.assign(n, 0.0f);
-    udef_scratch_u_.assign(n, 0.0), udef_scratch_v_.assign(n, 0.0);
-  }
-  for (const auto& f : out.u) chi_scratch_u_[f.index] = f.chi, udef_scratch_u_[f.index] = f.deformation_m_per_s;
-  for (const auto& f : out.v) chi_scratch_v_[f.index] = f.chi, udef_scratch_v_[f.index] = f.deformation_m_per_s;
-  const int nx = cfg_.nx, s = stride_;
-  const double ih = 1.0 / cfg_.h_m;
-  // A cell's lower-left u face has the cell's idx(); the u list bounds the cells to visit.
-  for (const auto& f : out.u) {
-    const int k = f.index;
-    const float chi = std::min({chi_scratch_u_[k], chi_scratch_u_[k + 1], chi_scratch_v_[k], chi_scratch_v_[k + s]});
-    if (chi <= 0.0f) continue;
-    const int i = k % s - G, j = k / s - G;
-    if (i < 0 || i >= nx || j < 0 || j >= cfg_.ny) continue;
-    const double div = (udef_scratch_u_[k + 1] - udef_scratch_u_[k] + udef_scratch_v_[k + s] - udef_scratch_v_[k]) * ih;
-    out.deformation_divergence.emplace_back(j * nx + i, chi * div);
-  }
-  for (const auto& f : out.u) chi_scratch_u_[f.index] = 0.0f, udef_scratch_u_[f.index] = 0.0;
-  for (const auto& f : out.v) chi_scratch_v_[f.index] = 0.0f, udef_scratch_v_[f.index] = 0.0;
+  const detail::MacLayout L = detail::window_layout(cfg_.nx, cfg_.ny, cfg_.sides);
+  for (size_t b = 0; b < bodies_.size(); ++b)
+    detail::place_body(*bodies_[b], {L, cfg_.h_m, cfg_.origin_m}, cfg_, faces_[b], *scratch_);
 }
 
 FluidMomentum Simulation::fluid_momentum(int b, const std::vector<double>& u,
                                          const std::vector<double>& v) const {
-  FluidMomentum m;
-  const double h2 = cfg_.h_m * cfg_.h_m, lam = cfg_.penalization_lambda_dt;
-  const bool blend = cfg_.penalization_form == PenalizationForm::blend;
-  const auto share = [lam, blend](float chi) { return blend ? double(chi) : lam * chi / (1.0 + lam * chi); };
-  const auto& f = faces_[b];
-  double sx = 0, sy = 0, au = 0, av = 0;
-  for (const auto& s : f.u) {
-    const double p = share(s.chi);
-    au += p, sy += p * s.y_m;
-  }
-  for (const auto& s : f.v) {
-    const double p = share(s.chi);
-    av += p, sx += p * s.x_m;
-  }
-  if (au <= 0 || av <= 0) return m;
-  m.area_m2 = au * h2;
-  m.area_y_m2 = av * h2;
-  // About this point Σ_u p (y − c_y) = Σ_v p (x − c_x) = 0, so U_x, U_y and ω decouple.
-  m.centroid_m = Vec2(sx / av, sy / au);
-  const Vec2 c = m.centroid_m;
-  for (const auto& s : f.u) {
-    const double p = share(s.chi) * h2, dy = s.y_m - c.y();
-    m.linear_m3_per_s.x() += p * u[s.index];
-    m.deformation_linear_m3_per_s.x() += p * s.deformation_m_per_s;
-    m.angular_m4_per_s -= p * dy * u[s.index];
-    m.deformation_angular_m4_per_s -= p * dy * s.deformation_m_per_s;
-    m.polar_m4 += p * dy * dy;
-  }
-  for (const auto& s : f.v) {
-    const double p = share(s.chi) * h2, dx = s.x_m - c.x();
-    m.linear_m3_per_s.y() += p * v[s.index];
-    m.deformation_linear_m3_per_s.y() += p * s.deformation_m_per_s;
-    m.angular_m4_per_s += p * dx * v[s.index];
-    m.deformation_angular_m4_per_s += p * dx * s.deformation_m_per_s;
-    m.polar_m4 += p * dx * dx;
-  }
-  return m;
+  return detail::fluid_momentum(faces_[b], cfg_.h_m, cfg_, u, v);
 }
 
-// Brinkman penalization, implicit u ← (u + λΔt χ u_s)/(1 + λΔt χ) or blended u ← u + χ(u_s − u)
-// (SolverConfig::penalization_form); the momentum it removes is the force on the body. weight
-// turns the stage's change into its share of the step's force (Heun: f = ½ Δ₁/Δt + Δ₂/Δt, see
-// docs/solver.md).
 void Simulation::penalize(std::vector<double>& u, std::vector<double>& v, double dt, double weight) {
-  const double lam = cfg_.penalization_lambda_dt, rho_h2 = cfg_.density_kg_m3 * cfg_.h_m * cfg_.h_m;
-  const bool blend = cfg_.penalization_form == PenalizationForm::blend;
-  for (size_t b = 0; b < bodies_.size(); ++b) {
-    bodies_[b]->couple(fluid_momentum(static_cast<int>(b), u, v), dt);
-    const RigidMotion rm = bodies_[b]->rigid_motion();
-    const Vec2 c = rm.centre_m;
-    const double w = rm.angular_velocity_rad_per_s;
-    BodyForces& F = forces_[b];
-    for (const auto& s : faces_[b].u) {
-      const double us = rm.velocity_m_per_s.x() - w * (s.y_m - c.y()) + s.deformation_m_per_s;
-      const double un = blend ? u[s.index] + s.chi * (us - u[s.index]) : (u[s.index] + lam * s.chi * us) / (1.0 + lam * s.chi);
-      const double f = rho_h2 * (un - u[s.index]) / dt * weight;  // on the fluid
-      u[s.index] = un;
-      F.penalization_N_per_m.x() -= f;
-      F.penalization_moment_N += (s.y_m - c.y()) * f;
-      F.penalization_power_W_per_m += f * us;
-    }
-    for (const auto& s : faces_[b].v) {
-      const double vs = rm.velocity_m_per_s.y() + w * (s.x_m - c.x()) + s.deformation_m_per_s;
-      const double vn = blend ? v[s.index] + s.chi * (vs - v[s.index]) : (v[s.index] + lam * s.chi * vs) / (1.0 + lam * s.chi);
-      const double f = rho_h2 * (vn - v[s.index]) / dt * weight;
-      v[s.index] = vn;
-      F.penalization_N_per_m.y() -= f;
-      F.penalization_moment_N -= (s.x_m - c.x()) * f;
-      F.penalization_power_W_per_m += f * vs;
-    }
-  }
+  for (size_t b = 0; b < bodies_.size(); ++b)
+    detail::penalize_body(*bodies_[b], faces_[b], cfg_.h_m, cfg_, u, v, dt, weight, forces_[b]);
 }
 
 // Exact discrete projection: L φ = ∇·u with the FFT solver, u ← u − ∇φ. pressure_scale turns
@@ -299,21 +163,10 @@ double Simulation::max_speed(const std::vector<double>& u, const std::vector<dou
   return bad ? std::numeric_limits<double>::infinity() : m;
 }
 
-double Simulation::body_speed_bound() const {
-  double m = 0.0;
-  for (const auto& b : bodies_) {
-    const RigidMotion rm = b->rigid_motion();
-    const Box box = b->bounds();
-    const double r = std::max((box.hi_m - rm.centre_m).norm(), (box.lo_m - rm.centre_m).norm());
-    m = std::max(m, rm.velocity_m_per_s.norm() + std::abs(rm.angular_velocity_rad_per_s) * r);
-  }
-  return m;
-}
-
 double Simulation::compute_dt() const {
   if (cfg_.fixed_dt_s > 0) return cfg_.fixed_dt_s;
   const double h = cfg_.h_m;
-  const double umax = std::max({max_speed(u_, v_), body_speed_bound(), cfg_.free_stream_m_per_s.norm()});
+  const double umax = std::max({max_speed(u_, v_), detail::body_speed_bound(bodies_), cfg_.free_stream_m_per_s.norm()});
   double dt = cfg_.max_dt_s;
   if (umax > 0) dt = std::min(dt, cfg_.cfl * h / umax);
   if (cfg_.kinematic_viscosity_m2_s > 0) dt = std::min(dt, cfg_.fourier * h * h / cfg_.kinematic_viscosity_m2_s);

@@ -15,6 +15,7 @@
 #include <Eigen/Dense>
 #include <nlohmann/json.hpp>
 
+#include "koi/refined_grid.hpp"
 #include "koi/solver.hpp"
 #include "koi/solver_output.hpp"
 
@@ -168,12 +169,7 @@ SheddingStats shedding_stats(const ForceLog& log, double t_from) {
   return s;
 }
 
-ValidationResult cylinder(const ValidationOptions& opt, double re, const std::vector<PublishedReference>& pub,
-                          double t_end, double window) {
-  ValidationResult r;
-  r.resolution = opt.resolution > 0 ? opt.resolution : 32;
-  const int n = r.resolution;
-  if (n < 8) throw std::invalid_argument("cylinder: resolution must be at least 8 cells per diameter");
+SolverConfig cylinder_window(int n, double re, int threads) {
   SolverConfig c;
   c.h_m = 1.0 / n;
   // Inflow 15D upstream: with it 5D upstream C_D, C_L and St all came out ~5 % high at every
@@ -181,14 +177,28 @@ ValidationResult cylinder(const ValidationOptions& opt, double re, const std::ve
   c.origin_m = Vec2(-15.0, -10.0);
   c.nx = 35 * n, c.ny = 20 * n;
   c.kinematic_viscosity_m2_s = 1.0 / re;
-  c.threads = opt.threads;
+  c.threads = threads;
   c.free_stream_m_per_s = Vec2(1.0, 0.0);
   c.sides = {Side::inflow, Side::outflow, Side::outflow, Side::outflow};
-  Simulation sim(c);
-  // A short spin of the cylinder breaks the symmetry, so shedding is established by t ≈ 20.
-  sim.add_body(std::make_unique<Cylinder>(
+  return c;
+}
+
+// A short spin of the cylinder breaks the symmetry, so shedding is established by t ≈ 20.
+std::unique_ptr<Body> spun_cylinder() {
+  return std::make_unique<Cylinder>(
       0.5, [](double) { return Vec2(0, 0); }, [](double) { return Vec2(0, 0); },
-      [](double t) { return t < 4 ? 2.0 * std::sin(pi * t / 4) : 0.0; }));
+      [](double t) { return t < 4 ? 2.0 * std::sin(pi * t / 4) : 0.0; });
+}
+
+ValidationResult cylinder(const ValidationOptions& opt, double re, const std::vector<PublishedReference>& pub,
+                          double t_end, double window) {
+  ValidationResult r;
+  r.resolution = opt.resolution > 0 ? opt.resolution : 32;
+  const int n = r.resolution;
+  if (n < 8) throw std::invalid_argument("cylinder: resolution must be at least 8 cells per diameter");
+  const SolverConfig c = cylinder_window(n, re, opt.threads);
+  Simulation sim(c);
+  sim.add_body(spun_cylinder());
   ForceLog log;
   t_end *= opt.duration_scale;
   window *= opt.duration_scale;
@@ -204,6 +214,60 @@ ValidationResult cylinder(const ValidationOptions& opt, double re, const std::ve
                   reported("Cd_amplitude", s.cd_amplitude),
                   reported("Cd_mean_surface", s.cd_surface_mean),
                   reported("Cd_mean_surface_pressure", s.cd_pressure_mean),
+                  reported("periods_averaged", s.periods)};
+  r.steps = sim.step_count();
+  return r;
+}
+
+// The same case on the refined grid: the window at finest / 2^(levels − 1) cells/D with nested
+// patches about the cylinder and its near wake (3 levels: [−3, 12] × [−4, 4] D, then
+// [−1.5, 6] × [−2, 2] D; 2 levels: the inner one), the finest at `finest` cells/D. Surface
+// tractions are not computed on the refined grid, so only the momentum-exchange C_D is given.
+ValidationResult refined_cylinder(const ValidationOptions& opt, double re, const std::vector<PublishedReference>& pub,
+                                  double t_end, double window, int levels) {
+  ValidationResult r;
+  r.resolution = opt.resolution > 0 ? opt.resolution : 32;
+  const int n = r.resolution, ratio = 1 << (levels - 1);
+  if (levels < 2 || levels > 3 || n % ratio != 0 || n / ratio < 4)
+    throw std::invalid_argument("refined cylinder: 2 or 3 levels, and the finest cells per diameter divisible by 2^(levels - 1) "
+                                "into at least 4 at the base");
+  RefinedConfig rc;
+  rc.base = cylinder_window(n / ratio, re, opt.threads);
+  std::vector<std::array<double, 4>> boxes = {{-3.0, 12.0, -4.0, 4.0}, {-1.5, 6.0, -2.0, 2.0}};
+  if (levels == 2) boxes.erase(boxes.begin());
+  Vec2 origin = rc.base.origin_m;
+  double h = rc.base.h_m;
+  for (const auto& [x0, x1, y0, y1] : boxes) {
+    rc.patches.push_back({static_cast<int>(std::lround((x0 - origin.x()) / h)), static_cast<int>(std::lround((y0 - origin.y()) / h)),
+                          static_cast<int>(std::lround((x1 - x0) / h)), static_cast<int>(std::lround((y1 - y0) / h))});
+    origin = Vec2(x0, y0), h *= 0.5;
+  }
+  RefinedSimulation sim(rc);
+  sim.add_body(spun_cylinder());
+  ForceLog log;
+  t_end *= opt.duration_scale;
+  window *= opt.duration_scale;
+  while (sim.time_s() < t_end - 1e-12) {
+    const StepInfo info = sim.step();
+    log.record(info, sim.forces());
+    if (opt.progress && sim.step_count() % 20 == 0) {
+      char d[160];
+      std::snprintf(d, sizeof d, "refined cylinder t = %.3f / %.3f, step %ld, CFL %.2f", sim.time_s(), t_end,
+                    sim.step_count(), info.cfl);
+      opt.progress(sim.time_s() / t_end, d);
+    }
+  }
+  if (!opt.output_dir.empty()) {
+    std::filesystem::create_directories(opt.output_dir);
+    log.write_csv(opt.output_dir + "/forces.csv");
+  }
+  const SheddingStats s = shedding_stats(log, t_end - window);
+  char note[240];
+  std::snprintf(note, sizeof note, "%d levels, %d cells per diameter at the cylinder, %d at the base (%d×%d), %zu cells",
+                levels, n, n / ratio, rc.base.nx, rc.base.ny, sim.grid().cells().size());
+  r.resolution_note = std::string(note) + ", domain 35D×20D, inflow 15D upstream";
+  r.quantities = {within_spread("Cd_mean", s.cd_mean, pub), within_spread("Cl_amplitude", s.cl_amplitude, pub),
+                  within_spread("St", s.st, pub), reported("Cd_amplitude", s.cd_amplitude),
                   reported("periods_averaged", s.periods)};
   r.steps = sim.step_count();
   return r;
@@ -386,6 +450,23 @@ ValidationResult run_validation(const std::string& name, const ValidationOptions
   for (const auto& q : r.quantities)
     if (q.checked) any = true, ok = ok && std::isfinite(q.computed) && q.computed >= q.accept_lo && q.computed <= q.accept_hi;
   r.pass = any && ok;
+  r.wall_s = std::chrono::duration<double>(Clock::now() - start).count();
+  return r;
+}
+
+ValidationResult run_refined_validation(const std::string& name, int levels, const ValidationOptions& opt) {
+  const auto start = Clock::now();
+  ValidationResult r;
+  if (name == "cylinder-re100") r = refined_cylinder(opt, 100.0, published_references(name), 60.0, 30.0, levels);
+  else if (name == "cylinder-re200") r = refined_cylinder(opt, 200.0, published_references(name), 50.0, 25.0, levels);
+  else throw std::invalid_argument("no refined-grid version of validation case '" + name + "' (known: cylinder-re100, cylinder-re200)");
+  r.case_name = name;
+  r.references = published_references(name);
+  r.reference_source = "the published spread of the uniform case (docs/validation.md)";
+  bool ok = true;
+  for (const auto& q : r.quantities)
+    if (q.checked) ok = ok && std::isfinite(q.computed) && q.computed >= q.accept_lo && q.computed <= q.accept_hi;
+  r.pass = ok;
   r.wall_s = std::chrono::duration<double>(Clock::now() - start).count();
   return r;
 }

@@ -12,6 +12,7 @@ add_executable(koi_solver_tests
   test_refined_poisson.cpp
   test_refined_taylor_green.cpp
   test_refined_window.cpp
+  test_refined_bodies.cpp
   test_taylor_green_gci.cpp)
 target_link_libraries(koi_solver_tests PRIVATE koi_solver koi_uncertainty opencv_imgcodecs nlohmann_json::nlohmann_json
                       GTest::gtest_main)

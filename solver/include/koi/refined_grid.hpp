@@ -1,6 +1,6 @@
 // koi::solver — a composite grid of nested refined patches over the uniform base window, its
-// conservative projection and a time step with the uniform solver's operators (issue 23,
-// stage 1: fixed patches, no bodies yet). Design, reasons and measurements: docs/solver.md,
+// conservative projection and a time step with the uniform solver's operators, with immersed
+// bodies on the finest level (issue 23: fixed patches). Design, reasons and measurements: docs/solver.md,
 // "Refined grid".
 //
 // Level 0 is the base window (SolverConfig: nx × ny cells of h, its sides). Level l ≥ 1 is one
@@ -160,14 +160,15 @@ struct RefinedConfig {
 struct RefinedTimings {
   double advect_diffuse_s = 0.0;  // the momentum right-hand side and the stage update, all levels
   double levels_s = 0.0;          // average down and ghost faces (boundary and coarse-to-fine)
+  double bodies_s = 0.0;          // placing the bodies (χ) and penalizing
   double project_s = 0.0;         // divergence, composite Poisson solve, correction
   long poisson_iterations = 0;
   long projections = 0;
 };
 
 // The incompressible flow on a CompositeGrid. Every level advances with one Δt (the finest
-// level's CFL), by the uniform solver's Heun stages: advect–diffuse each level, average down,
-// project on the composite grid.
+// level's CFL), by the uniform solver's Heun stages: advect–diffuse each level, penalize the
+// bodies on the finest level, project on the composite grid, average down.
 class RefinedSimulation {
  public:
   explicit RefinedSimulation(RefinedConfig config);
@@ -176,6 +177,20 @@ class RefinedSimulation {
   RefinedSimulation& operator=(const RefinedSimulation&) = delete;
 
   const CompositeGrid& grid() const { return grid_; }
+  // Bodies live on the finest level, which must cover each with its mollified edge and
+  // kBodyMargin more fine cells (checked every step: std::runtime_error naming the body and
+  // both boxes). χ, the free-body coupling, the penalization (SolverConfig's form, λΔt and
+  // passes) and the momentum-exchange force are the uniform solver's (penalization.hpp), on the
+  // finest cells. Surface tractions are not computed on the refined grid: BodyForces' pressure
+  // and viscous parts stay zero. No window following (SolverConfig::follow_body is refused).
+  static constexpr int kBodyMargin = 4;
+  int add_body(std::unique_ptr<Body> body);
+  Body& body(int i) { return *bodies_.at(i); }
+  int body_count() const { return static_cast<int>(bodies_.size()); }
+  const std::vector<BodyForces>& forces() const { return forces_; }
+  // ∫u dA of everything in the window (bodies included) from the base level's faces, whose
+  // covered ones hold the fine faces' mean (m³/s per unit density and span).
+  Vec2 total_momentum_m3_per_s() const;
   // Sets every level's faces from the function and projects.
   void set_velocity(const std::function<Vec2(const Vec2&)>& velocity_m_per_s);
   StepInfo step();
@@ -198,13 +213,19 @@ class RefinedSimulation {
   struct Level;
   void fill_ghosts();
   void average_down();
-  void project(double pressure_scale, int stage = -1);
+  void project(double pressure_scale, int stage = -1, bool accumulate = false);
   void stage(double dt, bool second);
+  void place_bodies();
+  void constrain(double dt, double force_weight, double pressure_scale, int stage);
   double compute_dt() const;
 
   RefinedConfig cfg_;
   CompositeGrid grid_;
   std::vector<Level> levels_;
+  std::vector<std::unique_ptr<Body>> bodies_;
+  std::vector<detail::BodyFaces> faces_;  // on the finest level
+  std::unique_ptr<detail::PlacementScratch> scratch_;
+  std::vector<BodyForces> forces_;
   std::unique_ptr<CompositePoisson> poisson_;
   Eigen::VectorXd pressure_;  // per valid cell, from the last second stage
   std::array<Eigen::VectorXd, 2> last_phi_;  // each stage's last φ, the next solve's start

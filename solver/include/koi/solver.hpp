@@ -204,6 +204,7 @@ struct BodyFaces {
   // right-hand side ∇·u − χ∇·u_def).
   std::vector<std::pair<int, double>> deformation_divergence;
 };
+struct PlacementScratch;  // solver/src/penalization.hpp
 }  // namespace detail
 
 class Simulation {
@@ -264,7 +265,6 @@ class Simulation {
  private:
   void fill_ghosts(std::vector<double>& u, std::vector<double>& v) const;
   void place_bodies();
-  void deformation_divergence(size_t body);
   void rhs(const std::vector<double>& u, const std::vector<double>& v, std::vector<double>& ru,
            std::vector<double>& rv) const;
   void penalize(std::vector<double>& u, std::vector<double>& v, double dt, double weight);
@@ -272,7 +272,6 @@ class Simulation {
   void constrain(double dt, double force_weight, double pressure_scale);
   FluidMomentum fluid_momentum(int body, const std::vector<double>& u,
                                const std::vector<double>& v) const;
-  double body_speed_bound() const;
   void surface_forces();
   void follow();
   double compute_dt() const;
@@ -289,8 +288,7 @@ class Simulation {
   std::vector<double> u_, v_, u0_, v0_, ru_, rv_;
   std::vector<double> p_;  // cell centres, j * nx + i
   std::vector<detail::BodyFaces> faces_;
-  std::vector<float> chi_scratch_u_, chi_scratch_v_;  // dense χ and u_def of the faces, by idx()
-  std::vector<double> udef_scratch_u_, udef_scratch_v_;
+  std::unique_ptr<detail::PlacementScratch> scratch_;
   std::vector<std::unique_ptr<Body>> bodies_;
   std::vector<BodyForces> forces_;
   std::unique_ptr<PoissonSolver> poisson_;

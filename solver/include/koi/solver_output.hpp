@@ -19,6 +19,8 @@ void write_vorticity_png(const Simulation& sim, const std::string& path, double 
 class ForceLog {
  public:
   void record(const Simulation& sim);
+  // A step of any solver (the refined grid's): one row per body.
+  void record(const StepInfo& step, const std::vector<BodyForces>& forces);
   std::string csv() const;
   void write_csv(const std::string& path) const;
   size_t size() const { return rows_.size(); }

@@ -55,6 +55,10 @@ std::vector<std::pair<double, double>> koumoutsakos_leonard_re550_cd();
 std::vector<PublishedReference> published_references(const std::string& case_name);
 // Throws std::invalid_argument for an unknown case name.
 ValidationResult run_validation(const std::string& name, const ValidationOptions& options = {});
+// A cylinder case (cylinder-re100, cylinder-re200) on the refined grid with 2 or 3 levels:
+// options.resolution is the finest cells per diameter, at the cylinder and its near wake
+// (docs/validation.md, "Refined grid"). Throws std::invalid_argument for another case.
+ValidationResult run_refined_validation(const std::string& name, int levels, const ValidationOptions& options = {});
 // {"case":..., "resolution":..., "computed":{...}, "reference":{...}, "accepted_range":{...},
 //  "reference_source":..., "references":[{"source":..., "found_in":..., "values":{...}}], "pass":...}
 // plus details (docs/validation.md).
