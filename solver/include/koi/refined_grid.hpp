@@ -1,6 +1,6 @@
 // koi::solver — a composite grid of nested refined patches over the uniform base window, its
-// conservative projection and a time step with the uniform solver's operators (issue 23,
-// stage 1: fixed patches, no bodies yet). Design, reasons and measurements: docs/solver.md,
+// conservative projection and a time step with the uniform solver's operators, with immersed
+// bodies on the finest level (issue 23: fixed patches). Design, reasons and measurements: docs/solver.md,
 // "Refined grid".
 //
 // Level 0 is the base window (SolverConfig: nx × ny cells of h, its sides). Level l ≥ 1 is one
@@ -98,37 +98,61 @@ class CompositeGrid {
   bool singular_ = false;
 };
 
-// Solves the composite L φ = f (CompositeGrid::laplacian) by GMRES, preconditioned by one sweep
-// of direct FFT solves from the base up: the base window's own solve (PoissonSolver) on f
-// averaged into the covered cells, then on each patch a solve with the level below's answer
-// as its edge value.
+// How CompositePoisson solves L φ = f.
+enum class CompositeMethod {
+  // Direct: the composite operator is the block-diagonal FFT operator of the levels' whole
+  // rectangles plus a correction in the rows beside each coarse–fine edge; the Sherman–
+  // Morrison–Woodbury formula with that correction's capacitance matrix (dense, factored once
+  // per layout) gives the exact solve: two FFT sweeps and one dense triangular solve.
+  capacitance,
+  // GMRES(20) right-preconditioned by one sweep of FFT solves from the base up (stage 1).
+  gmres_sweep,
+};
+
+// Solves the composite L φ = f (CompositeGrid::laplacian) to a relative residual. The
+// capacitance method checks its residual and, should round-off leave it above the tolerance,
+// finishes with GMRES preconditioned by itself; gmres_sweep iterates from the start (below).
 class CompositePoisson {
  public:
-  CompositePoisson(const CompositeGrid& grid, double relative_tolerance = 1e-10, int max_iterations = 200);
+  CompositePoisson(const CompositeGrid& grid, double relative_tolerance = 1e-10, int max_iterations = 200,
+                   CompositeMethod method = CompositeMethod::capacitance);
   ~CompositePoisson();
   CompositePoisson(const CompositePoisson&) = delete;
   CompositePoisson& operator=(const CompositePoisson&) = delete;
-  // Returns φ (one value per valid cell), starting from initial_guess if given (a time step's
-  // previous φ: fewer iterations). A singular problem: f's area-weighted mean is removed
-  // first, and φ has zero mean. Throws std::runtime_error when it does not converge.
+  // Returns φ (one value per valid cell). gmres_sweep starts from initial_guess if given (a
+  // time step's previous φ: fewer iterations); the direct method needs none and ignores it, so
+  // its answer does not depend on the previous step. A singular problem: f's area-weighted
+  // mean is removed first, and φ has zero mean. Throws std::runtime_error when it does not
+  // converge.
   Eigen::VectorXd solve(const Eigen::VectorXd& f, const Eigen::VectorXd* initial_guess = nullptr);
+  // GMRES iterations of the last solve (0: the direct solve met the tolerance by itself).
   int last_iterations() const { return iterations_; }
   double last_relative_residual() const { return residual_; }
+  // The capacitance matrix's size (rows beside the coarse–fine edges) and the CPU seconds its
+  // set-up took (0 for gmres_sweep).
+  int capacitance_size() const;
+  double setup_cpu_s() const;
 
  private:
   void precondition(const Eigen::VectorXd& r, Eigen::VectorXd& z);
+  void sweep(const Eigen::VectorXd& r, Eigen::VectorXd& z);
+  void direct(const Eigen::VectorXd& r, Eigen::VectorXd& z);
+  void build_capacitance();
+  Eigen::VectorXd gmres(const Eigen::VectorXd& f, Eigen::VectorXd x);
   struct Impl;
   const CompositeGrid& grid_;
   std::unique_ptr<Impl> impl_;
   double tolerance_;
   int max_iterations_, iterations_ = 0;
   double residual_ = 0.0;
+  CompositeMethod method_;
 };
 
 struct RefinedConfig {
   SolverConfig base;               // the base window; its cfl, fourier and fixed_dt_s apply to the finest h
   std::vector<PatchBox> patches;   // level 1, 2, …: each in the cells of the level below
   double poisson_tolerance = 1e-10;  // relative residual of each projection
+  CompositeMethod poisson_method = CompositeMethod::capacitance;
 };
 
 // CPU seconds (all threads) spent in each part of the steps so far (docs/benchmarks.md,
@@ -136,14 +160,15 @@ struct RefinedConfig {
 struct RefinedTimings {
   double advect_diffuse_s = 0.0;  // the momentum right-hand side and the stage update, all levels
   double levels_s = 0.0;          // average down and ghost faces (boundary and coarse-to-fine)
+  double bodies_s = 0.0;          // placing the bodies (χ) and penalizing
   double project_s = 0.0;         // divergence, composite Poisson solve, correction
   long poisson_iterations = 0;
   long projections = 0;
 };
 
 // The incompressible flow on a CompositeGrid. Every level advances with one Δt (the finest
-// level's CFL), by the uniform solver's Heun stages: advect–diffuse each level, average down,
-// project on the composite grid.
+// level's CFL), by the uniform solver's Heun stages: advect–diffuse each level, penalize the
+// bodies on the finest level, project on the composite grid, average down.
 class RefinedSimulation {
  public:
   explicit RefinedSimulation(RefinedConfig config);
@@ -152,6 +177,20 @@ class RefinedSimulation {
   RefinedSimulation& operator=(const RefinedSimulation&) = delete;
 
   const CompositeGrid& grid() const { return grid_; }
+  // Bodies live on the finest level, which must cover each with its mollified edge and
+  // kBodyMargin more fine cells (checked every step: std::runtime_error naming the body and
+  // both boxes). χ, the free-body coupling, the penalization (SolverConfig's form, λΔt and
+  // passes) and the momentum-exchange force are the uniform solver's (penalization.hpp), on the
+  // finest cells. Surface tractions are not computed on the refined grid: BodyForces' pressure
+  // and viscous parts stay zero. No window following (SolverConfig::follow_body is refused).
+  static constexpr int kBodyMargin = 4;
+  int add_body(std::unique_ptr<Body> body);
+  Body& body(int i) { return *bodies_.at(i); }
+  int body_count() const { return static_cast<int>(bodies_.size()); }
+  const std::vector<BodyForces>& forces() const { return forces_; }
+  // ∫u dA of everything in the window (bodies included) from the base level's faces, whose
+  // covered ones hold the fine faces' mean (m³/s per unit density and span).
+  Vec2 total_momentum_m3_per_s() const;
   // Sets every level's faces from the function and projects.
   void set_velocity(const std::function<Vec2(const Vec2&)>& velocity_m_per_s);
   StepInfo step();
@@ -174,13 +213,19 @@ class RefinedSimulation {
   struct Level;
   void fill_ghosts();
   void average_down();
-  void project(double pressure_scale, int stage = -1);
+  void project(double pressure_scale, int stage = -1, bool accumulate = false);
   void stage(double dt, bool second);
+  void place_bodies();
+  void constrain(double dt, double force_weight, double pressure_scale, int stage);
   double compute_dt() const;
 
   RefinedConfig cfg_;
   CompositeGrid grid_;
   std::vector<Level> levels_;
+  std::vector<std::unique_ptr<Body>> bodies_;
+  std::vector<detail::BodyFaces> faces_;  // on the finest level
+  std::unique_ptr<detail::PlacementScratch> scratch_;
+  std::vector<BodyForces> forces_;
   std::unique_ptr<CompositePoisson> poisson_;
   Eigen::VectorXd pressure_;  // per valid cell, from the last second stage
   std::array<Eigen::VectorXd, 2> last_phi_;  // each stage's last φ, the next solve's start
