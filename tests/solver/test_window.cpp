@@ -71,7 +71,7 @@ TEST(Window, TotalMomentum) {
   const Vec2 m = sim.total_momentum_m3_per_s();
   EXPECT_NEAR(m.x(), 0.3 * 8 * 4, 1e-9);
   EXPECT_NEAR(m.y(), -0.1 * 8 * 4, 1e-9);
-  sim.set_velocity([](const Vec2& x) {
+  sim.set_velocity([](const Vec2& x) -> Vec2 {  // -> Vec2: an Eigen expression returned by value would hold a dead temporary
     const double r2 = x.squaredNorm();
     return Vec2(-x.y(), x.x()) * std::exp(-2.0 * r2);
   });
@@ -98,7 +98,9 @@ TEST(Window, ClosedWindowHoldsNoNetMomentum) {
       if (side == Side::inflow) closed_worst = std::max(closed_worst, p);
       else open_momentum = p;
     }
-    if (side == Side::inflow) EXPECT_GT(sim.origin_m().x(), -3 + 1.5) << "the window should have followed";
+    if (side == Side::inflow) {
+      EXPECT_GT(sim.origin_m().x(), -3 + 1.5) << "the window should have followed";
+    }
   }
   EXPECT_LT(closed_worst, 1e-10 * scale);  // measured 6e-14 m³/s
   // Measured 3.6 m³/s with outflow sides, 4.6 times the cylinder's own.
