@@ -1,6 +1,7 @@
 # Default tests stay fast (a few seconds in Release); the rendered-video accuracy suite renders
 # its own videos at test time.
-set(KOI_TRACKING_TESTS test_tracking_real.cpp test_tracking_inputs.cpp test_tracking_outputs.cpp)
+set(KOI_TRACKING_TESTS test_tracking_real.cpp test_tracking_inputs.cpp test_tracking_outputs.cpp
+  test_tracking_larva.cpp)
 if(TARGET koi_render)
   list(APPEND KOI_TRACKING_TESTS test_tracking_rendered.cpp)
 endif()

@@ -14,19 +14,13 @@
 
 #include "koi/formats.hpp"
 #include "koi/tracking.hpp"
+#include "test_util.hpp"
 
 namespace fs = std::filesystem;
 
 namespace {
 
-fs::path temp_dir(const char* tag) {
-  char name[64];
-  std::snprintf(name, sizeof name, "koi_tracking_out_%s_%d", tag, static_cast<int>(::getpid()));
-  fs::path p = fs::temp_directory_path() / name;
-  fs::remove_all(p);
-  fs::create_directories(p);
-  return p;
-}
+fs::path temp_dir(const char* tag) { return koi::tracking::testing::temp_dir("koi_tracking_out", tag); }
 
 // A tapered dark fish, head at (x, y), pointing left, 160 px long.
 void draw_fish(cv::Mat& img, double x, double y) {
@@ -61,12 +55,7 @@ std::string write_sequence(const fs::path& dir, bool decoy, int frames = 6, doub
   });
 }
 
-koi::tracking::TrackOptions options_30fps() {
-  koi::tracking::TrackOptions o;
-  o.fps = 30;
-  o.pixels_per_metre = 1000;
-  return o;
-}
+koi::tracking::TrackOptions options_30fps() { return koi::tracking::testing::drawn_options(30); }
 
 TEST(TrackingOutputs, CsvOverlayAndCameraOffsets) {
   fs::path dir = temp_dir("csv");

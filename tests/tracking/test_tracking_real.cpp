@@ -110,7 +110,7 @@ void expect_larva_in_dish(const std::string& name, int frames, double min_tracke
   EXPECT_EQ(st.flips, 0);
 }
 
-TEST(TrackingReal, LarvaInADishWithALoomingStimulus) { expect_larva_in_dish("larva_dish_looming.mp4", 400, 0.75, 60.0); }
+TEST(TrackingReal, LarvaInADishWithALoomingStimulus) { expect_larva_in_dish("larva_dish_looming.mp4", 400, 0.85, 60.0); }
 
 TEST(TrackingReal, LarvaInAPetriDishWithARimAndAPreyDot) { expect_larva_in_dish("larva_dish_prey.mp4", 124, 0.85, 65.0); }
 

@@ -38,7 +38,52 @@ double polarity_evidence(const cv::Mat& small, bool dark) {
   return best ? best->sum_contrast : 0.0;
 }
 
-ClipModel learn_one(const std::vector<cv::Mat>& samples, const TrackOptions& opt, Background mode) {
+// The brightest sample of each pixel (darkest for a light fish) after each sample is divided
+// by its own local brightness over `window_px` (a few fish lengths): a larva that rests in one
+// place while the arena is bright and is later covered by a dark stimulus (a looming disk)
+// would otherwise stay in the static image, since its own sample is then the brightest one.
+// The tracker scales the image by each frame's local brightness again (static_background), so
+// only the relative pattern (walls, rims, specks) matters here.
+void brightness_normalised_extreme(const std::vector<cv::Mat>& samples, bool dark, double window_px, cv::Mat& out) {
+  const cv::Size full = samples[0].size();
+  const int k = std::max(1, std::min(full.width, full.height) / 128);
+  const double overall = cv::mean(samples[0])[0];
+  const int window = 2 * std::max(1, static_cast<int>(std::lround(0.5 * window_px / k))) + 1;
+  cv::Mat small, mean_small, mean_full, f, ratio;
+  for (std::size_t i = 0; i < samples.size(); ++i) {
+    shrink(samples[i], k, small);
+    small.convertTo(mean_small, CV_32F);
+    local_mean(mean_small, window, mean_small);
+    cv::resize(cv::max(mean_small, 1.0f), mean_full, full, 0, 0, cv::INTER_LINEAR);
+    samples[i].convertTo(f, CV_32F);
+    cv::divide(f, mean_full, ratio, overall);
+    if (i == 0) ratio.copyTo(out);
+    else if (dark) cv::max(out, ratio, out);
+    else cv::min(out, ratio, out);
+  }
+}
+
+// Camera noise as a contrast: the median absolute difference of horizontal neighbours (edges
+// and the fish are a small part of the pixels) is 0.6745 sqrt(2) sigma for Gaussian noise.
+double noise_contrast(const cv::Mat& first, bool dark) {
+  std::vector<int> hist(256, 0);
+  long n = 0;
+  for (int y = 0; y < first.rows; y += 2) {
+    const uchar* r = first.ptr<uchar>(y);
+    for (int x = 1; x < first.cols; ++x) ++hist[std::abs(r[x] - r[x - 1])], ++n;
+  }
+  long acc = 0;
+  int med = 0;
+  while (med < 255 && (acc += hist[med]) < (n + 1) / 2) ++med;
+  // Integer differences: a median of 0 or 1 means sigma below a grey level or so.
+  const double sigma = std::max(0.5, static_cast<double>(med)) / (0.6745 * std::sqrt(2.0));
+  const double level = cv::mean(first)[0];
+  return sigma / std::max(dark ? level : 255.0 - level, 1.0);
+}
+
+// normalise_px > 0: the static image from brightness-normalised samples over that window.
+ClipModel learn_one(const std::vector<cv::Mat>& samples, const TrackOptions& opt, Background mode,
+                    double normalise_px = 0) {
   ClipModel m;
   m.background = mode;
   const cv::Mat& first = samples[0];
@@ -70,7 +115,8 @@ ClipModel learn_one(const std::vector<cv::Mat>& samples, const TrackOptions& opt
     // sample (darkest for a light fish) sees the background wherever the fish left once. A
     // bright transient (a prey dot) can only raise the static image, and the flat background
     // it is combined with keeps that from becoming a dark blob.
-    percentile_image(samples, m.dark_fish ? 1.0 : 0.0, m.static_background);
+    if (normalise_px > 0) brightness_normalised_extreme(samples, m.dark_fish, normalise_px, m.static_background);
+    else percentile_image(samples, m.dark_fish ? 1.0 : 0.0, m.static_background);
   }
   // Rough fish width first (sets the coarse factor and the background filter size).
   m.fish_width_px = std::min(first.cols, first.rows) / 12.0;
@@ -122,6 +168,7 @@ ClipModel learn_one(const std::vector<cv::Mat>& samples, const TrackOptions& opt
     std::nth_element(areas.begin(), areas.begin() + areas.size() / 2, areas.end());
     if (fixed) m.expected_area_px = areas[areas.size() / 2];
   }
+  m.noise_contrast = noise_contrast(first, m.dark_fish);
   m.coarse_factor = std::clamp(static_cast<int>(std::lround(m.fish_width_px / 5.0)), 1,
                                std::max(1, std::min(first.cols, first.rows) / 96));
   // Segmentation threshold on the background the tracker will actually use.
@@ -272,6 +319,28 @@ std::string describe(const char* name, const Trial& t, std::size_t n) {
   return buf;
 }
 
+bool better(const Trial& a, const Trial& b) {
+  return a.tracked > b.tracked || (a.tracked == b.tracked && a.tracked > 0 && a.length_cv < b.length_cv);
+}
+
+// The static model in two variants, the brightest sample as it is and after dividing each
+// sample by its local brightness over 2.5 fish lengths (the length the first variant finds);
+// the one that tracks more sampled frames (then the steadier length) is kept. The second wins
+// where a resting larva is later covered by a dark stimulus; the first where the frame is only
+// a few fish lengths across (a head-fixed larva), where local brightness is the fish's own.
+ClipModel learn_static(const std::vector<cv::Mat>& samples, const TrackOptions& opt, Trial& t, std::string& variant) {
+  ClipModel plain = learn_one(samples, opt, Background::static_camera);
+  t = calibrate(plain, samples, opt);
+  variant = "plain";
+  if (!(plain.expected_length_px > 0)) return plain;
+  ClipModel norm = learn_one(samples, opt, Background::static_camera, 2.5 * plain.expected_length_px);
+  Trial tn = calibrate(norm, samples, opt);
+  if (!better(tn, t)) return plain;
+  t = std::move(tn);
+  variant = "brightness-normalised";
+  return norm;
+}
+
 }  // namespace
 
 Background parse_background(const std::string& name) {
@@ -295,8 +364,11 @@ std::string background_name(Background b) {
 ClipModel learn_clip_model(const std::vector<cv::Mat>& samples, const TrackOptions& opt) {
   if (samples.empty() || samples[0].empty()) throw TrackingError("no frame to learn the background from");
   if (opt.background == Background::static_camera) {
-    ClipModel m = learn_one(samples, opt, opt.background);
-    calibrate(m, samples, opt);
+    if (samples.size() < 3) throw TrackingError("static background needs at least 3 frames");
+    Trial t;
+    std::string variant;
+    ClipModel m = learn_static(samples, opt, t, variant);
+    m.background_choice = "static (" + variant + "): " + describe("static", t, samples.size());
     return m;
   }
   if (opt.background != Background::automatic) return learn_one(samples, opt, opt.background);
@@ -309,15 +381,18 @@ ClipModel learn_clip_model(const std::vector<cv::Mat>& samples, const TrackOptio
   // tie the steadier length. A head-fixed fish is part of any static background, so there
   // flat wins; dish walls and rims touch or merge with the fish under flat, so there static does.
   ClipModel flat = learn_one(samples, opt, Background::flat);
-  ClipModel fixed = learn_one(samples, opt, Background::static_camera);
-  Trial ts = calibrate(fixed, samples, opt), tf = calibrate(flat, samples, opt);
+  Trial ts;
+  std::string variant;
+  ClipModel fixed = learn_static(samples, opt, ts, variant);
+  Trial tf = calibrate(flat, samples, opt);
   tf.static_structures = count_static_structures(tf, ts, samples, fixed);
   // What flat finds is not a fish where it is in the static image as well (a dish wall).
   const int flat_moving = tf.tracked - tf.static_structures;
   bool use_static = ts.tracked > flat_moving || (ts.tracked == flat_moving && ts.tracked > 0 && ts.length_cv < tf.length_cv);
   ClipModel m = use_static ? std::move(fixed) : std::move(flat);
   m.background_choice = std::string(use_static ? "static" : "flat") + ": " +
-                        describe("static", ts, samples.size()) + ", " + describe("flat", tf, samples.size());
+                        describe(("static (" + variant + ")").c_str(), ts, samples.size()) + ", " +
+                        describe("flat", tf, samples.size());
   return m;
 }
 

@@ -42,6 +42,53 @@ double section_contrast(const std::vector<cv::Point2d>& p, const std::vector<dou
   return cnt ? sum / cnt : 0.0;
 }
 
+constexpr double kMaxFinFoldHalfWidthPx = 2.0;
+
+struct RidgeExtension {
+  double seen_px = 0, hidden_px = 0;
+};
+
+// A larva's fin-fold tail is 1-2 px wide and fainter than the segmentation threshold, so the
+// segmented body ends where the trunk does; its ridge is followed on the background-subtracted
+// image until it fades (below `level`), from the thinner end of the midline.
+RidgeExtension extend_thin_end(MidlineResult& mr, const ContrastSampler& f, const cv::Mat& marks, double level,
+                               int n_points) {
+  RidgeExtension ext;
+  const int n = static_cast<int>(mr.points.size());
+  if (n < 5) return ext;
+  // The same sections as the head score's width term: a larva's head is narrow between its
+  // eyes at the very front, so the ends themselves do not tell.
+  double wa = 0, wb = 0;
+  for (int i = 0; i < n; ++i) {
+    double sv = static_cast<double>(i) / (n - 1);
+    if (sv >= 0.1 && sv <= 0.3) wa += mr.half_width_px[i];
+    if (sv >= 0.7 && sv <= 0.9) wb += mr.half_width_px[i];
+  }
+  const bool at_b = wb <= wa;
+  std::vector<cv::Point2d> pts = mr.points;
+  std::vector<double> w = mr.half_width_px;
+  if (!at_b) std::reverse(pts.begin(), pts.end()), std::reverse(w.begin(), w.end());
+  // Only a fin fold a pixel or two wide fades into a ridge; the wider tail of an adult fish
+  // (a caudal fin, its lobes) ends at its outline, found already.
+  double end_w = 0;
+  int cnt = 0;
+  for (int i = 0; i < n; ++i) {
+    double sv = static_cast<double>(i) / (n - 1);
+    if (sv >= 0.85 && sv <= 0.95) end_w += w[i], ++cnt;
+  }
+  if (cnt == 0 || end_w / cnt > kMaxFinFoldHalfWidthPx) return ext;
+  cv::Point2d dir = pts[n - 1] - pts[n - 3];
+  RidgeResult r = follow_ridge(f, marks, pts[n - 1], dir, level, 0.6 * mr.length_px);
+  ext.seen_px = r.seen_px, ext.hidden_px = r.hidden_px;
+  if (r.points.empty()) return ext;
+  pts.insert(pts.end(), r.points.begin(), r.points.end());
+  w.insert(w.end(), r.half_width_px.begin(), r.half_width_px.end());
+  if (!at_b) std::reverse(pts.begin(), pts.end()), std::reverse(w.begin(), w.end());
+  mr.length_px = resample(pts, &w, n_points, mr.points, &mr.half_width_px);
+  mr.half_width_px.front() = mr.half_width_px.back() = 0.0;
+  return ext;
+}
+
 }  // namespace
 
 struct FrameTracker::State {
@@ -83,7 +130,7 @@ FrameTracker::FrameTracker(ClipModel model, TrackOptions options) : state_(std::
 FrameTracker::~FrameTracker() = default;
 FrameTracker::FrameTracker(FrameTracker&&) noexcept = default;
 
-Observation FrameTracker::track(const cv::Mat& gray) {
+Observation FrameTracker::track(const cv::Mat& gray, const cv::Mat& marks) {
   State& s = *state_;
   Observation obs;
   const int k = s.model.coarse_factor;
@@ -126,7 +173,9 @@ Observation FrameTracker::track(const cv::Mat& gray) {
   std::string why = "no fish found";
   for (std::size_t c = 0; c < std::min<std::size_t>(blobs.size(), s.model.expected_length_px > 0 ? 5 : 3); ++c) {
     const Blob& b = blobs[c];
-    if (b.score <= 0) break;
+    // Far weaker than the best candidate (a corner shadow far from where the fish was): not the
+    // fish, and taking it would switch objects silently.
+    if (b.score <= 0 || b.score < 1e-3 * blobs[0].score) break;
     cv::Mat mask = blob_mask(s.labels, b);
     cv::Point origin(b.box.x * k, b.box.y * k);
     double F = detail::fish_contrast(mask, origin, k, sampler);
@@ -137,6 +186,11 @@ Observation FrameTracker::track(const cv::Mat& gray) {
     detail::MidlineResult mr;
     if (!detail::extract_midline(mask, origin, k, sampler, s.opt.edge_fraction * F, s.opt.points, mr, why))
       continue;
+    // Half the segmentation threshold, and at least four noise sigmas (a cross-section's best
+    // of seven samples of noise stays below that). Lower, the real clips' follower runs on
+    // along compression noise and drawn dots: their length CV grows (looming 12.4 -> 13.4 %).
+    const double ridge_level = std::max(4.0 * s.model.noise_contrast, 0.5 * s.model.threshold_contrast);
+    const RidgeExtension tail = extend_thin_end(mr, sampler, marks, ridge_level, s.opt.points);
     if (s.model.expected_length_px > 0 && std::abs(std::log(mr.length_px / s.model.expected_length_px)) > std::log(1.6)) {
       why = "no fish found (no blob of the fish's length)";
       continue;
@@ -151,6 +205,8 @@ Observation FrameTracker::track(const cv::Mat& gray) {
     obs.length_px = mr.length_px;
     obs.quality = mr.valid_fraction;
     obs.blob_area_px = static_cast<double>(b.area) * k * k;
+    obs.tail_seen_px = tail.seen_px;
+    obs.tail_hidden_px = tail.hidden_px;
     // Blunt, dark head (eyes), thin and paler caudal peduncle or fin fold: compare the widths
     // and the darkness near the two ends.
     const int n = static_cast<int>(obs.half_width_px.size());

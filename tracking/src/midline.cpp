@@ -250,6 +250,72 @@ cv::Point2d follow_to_tip(const ContrastSampler& f, cv::Point2d p, cv::Point2d d
 
 }  // namespace
 
+RidgeResult follow_ridge(const ContrastSampler& f, const cv::Mat& marks, cv::Point2d start, cv::Point2d dir,
+                         double level, double max_len) {
+  // A fin fold fades into noise over a few pixels and a compression artefact can cut it for
+  // one or two: that much is bridged; a mark (a drawn dot, 2-5 px) a little more.
+  constexpr double kFadeGap = 2.0, kMarkGap = 6.0;
+  constexpr double kStep = 1.0, kSearch = 1.5, kSide = 3.0;
+  RidgeResult r;
+  auto marked = [&](cv::Point2d q) {
+    if (marks.empty()) return false;
+    int x = cvRound(q.x), y = cvRound(q.y);
+    return x >= 0 && y >= 0 && x < marks.cols && y < marks.rows && marks.at<uchar>(y, x) != 0;
+  };
+  cv::Point2d p = start, d = unit(dir);
+  std::vector<cv::Point2d> gap;  // points stepped since the last ridge point
+  double gap_faded = 0, gap_hidden = 0;
+  for (double travelled = 0; travelled < max_len; travelled += kStep) {
+    cv::Point2d q = p + d * kStep;
+    if (!f.inside(q.x, q.y)) break;
+    cv::Point2d n(-d.y, d.x);
+    bool ridge = false;
+    if (!marked(q)) {
+      // Sub-pixel peak of the cross-section: the best of samples half a pixel apart, refined
+      // by the parabola through it and its neighbours.
+      std::array<double, 7> v{};
+      int best = 0;
+      for (int j = 0; j < 7; ++j) {
+        cv::Point2d c = q + n * (-kSearch + 0.5 * j);
+        v[j] = f.inside(c.x, c.y) ? f(c.x, c.y) : -1.0;
+        if (v[j] > v[best]) best = j;
+      }
+      double u = -kSearch + 0.5 * best;
+      if (best > 0 && best < 6) {
+        double den = v[best - 1] - 2 * v[best] + v[best + 1];
+        if (den < 0) u += 0.5 * std::clamp(0.5 * (v[best - 1] - v[best + 1]) / den, -0.5, 0.5);
+      }
+      cv::Point2d c = q + n * u;
+      cv::Point2d s1 = c + n * kSide, s2 = c - n * kSide;
+      double side = std::max(f.inside(s1.x, s1.y) ? f(s1.x, s1.y) : 0.0, f.inside(s2.x, s2.y) ? f(s2.x, s2.y) : 0.0);
+      double peak = f(c.x, c.y);
+      // A ridge, not the edge of something broad (a wall, a stimulus): what lies beside it is
+      // at most half as dark.
+      if (peak >= level && side <= 0.5 * peak && !marked(c)) {
+        ridge = true;
+        q = c;
+      }
+    }
+    if (ridge) {
+      for (const cv::Point2d& g : gap) r.points.push_back(g), r.half_width_px.push_back(0.5);
+      r.hidden_px += gap_hidden;
+      r.seen_px += gap_faded + cv::norm(q - p);  // a faded step between ridge points: noise
+      gap.clear(), gap_faded = gap_hidden = 0;
+      double peak = f(q.x, q.y);
+      double hp = edge_distance(f, q, n, 0.5 * peak, 0.0, 3.0), hm = edge_distance(f, q, -n, 0.5 * peak, 0.0, 3.0);
+      r.points.push_back(q);
+      r.half_width_px.push_back(hp >= 0 && hm >= 0 ? 0.5 * (hp + hm) : 0.5);
+      d = unit(0.6 * d + 0.4 * unit(q - p));
+    } else {
+      (marked(q) ? gap_hidden : gap_faded) += kStep;
+      if (gap_faded > kFadeGap || gap_hidden + gap_faded > kMarkGap) break;
+      gap.push_back(q);
+    }
+    p = q;
+  }
+  return r;
+}
+
 double ContrastSampler::operator()(double x, double y) const {
   double i = bilinear_u8(*gray, x, y);
   double bx = x, by = y;

@@ -40,6 +40,23 @@ bool extract_midline(const cv::Mat& blob, cv::Point origin, int factor, const Co
 // Median contrast along the middle of a crude centre line (the fish's own contrast).
 double fish_contrast(const cv::Mat& blob, cv::Point origin, int factor, const ContrastSampler& contrast);
 
+// What a ridge follower saw beyond the end of a segmented body (see follow_ridge).
+struct RidgeResult {
+  std::vector<cv::Point2d> points;  // after `start`, in order, ending at the last ridge point seen
+  std::vector<double> half_width_px;
+  double seen_px = 0.0;    // arc length along which the ridge was seen
+  double hidden_px = 0.0;  // arc length crossed under marks (no evidence either way)
+};
+
+// Follows a thin tail (a larva's fin fold, 1-2 px wide and fainter than the segmentation
+// threshold) from `start` heading `dir`, one pixel per step, re-centred on the sub-pixel peak
+// of each cross-section of the contrast, until the ridge fades: more than a couple of pixels
+// where the peak is below `level` or does not stand out from its sides. Pixels where `marks`
+// (CV_8U, full resolution, may be empty) is set are crossed straight, without being taken as
+// evidence, up to a mark's width; the tip is the last ridge point seen outside them.
+RidgeResult follow_ridge(const ContrastSampler& f, const cv::Mat& marks, cv::Point2d start, cv::Point2d dir,
+                         double level, double max_len);
+
 // Resamples a polyline to n points equally spaced in arc length (also interpolating `values`
 // when given); returns the length.
 double resample(const std::vector<cv::Point2d>& in, const std::vector<double>* values, int n,

@@ -227,7 +227,7 @@ ObservedClip observe_frames(const std::string& input, FrameSource& src, const Tr
   auto track_one = [&](const Frame& f) {
     Observation o;
     if (f.gray.empty()) o.flag = f.error.empty() ? "empty frame" : f.error;
-    else o = tracker->track(f.gray);
+    else o = tracker->track(f.gray, f.marks);
     c.obs.push_back(std::move(o));
     if (progress) progress(static_cast<int>(c.obs.size()), total);
   };
@@ -329,6 +329,15 @@ MidlineSet track(const std::string& input, const TrackOptions& opt, const Progre
   // The frames the container announced that the file ends before: all at the end of the clip.
   int missing = 0;
   for (auto it = out.frames.rbegin(); it != out.frames.rend() && it->flag == kMissingFrameError; ++it) ++missing;
+  // Per frame (null where no midline was found): the faint tail's ridge beyond the segmented
+  // body, seen and hidden under drawn marks (docs/tracking.md).
+  nlohmann::json seen = nlohmann::json::array(), hidden = nlohmann::json::array();
+  for (const Observation& o : obs) {
+    seen.push_back(o.points.empty() ? nlohmann::json() : nlohmann::json(o.tail_seen_px));
+    hidden.push_back(o.points.empty() ? nlohmann::json() : nlohmann::json(o.tail_hidden_px));
+  }
+  out.meta["tail_seen_px"] = std::move(seen);
+  out.meta["tail_hidden_px"] = std::move(hidden);
   if (missing > 0) out.meta["truncated"] = {{"frames_announced", total}, {"frames_missing_at_end", missing}};
   return out;
 }

@@ -66,6 +66,9 @@ inline constexpr const char* kMissingFrameError = "not decodable (video truncate
 // One frame as read: an 8-bit grey image, or empty with a reason when it could not be read.
 struct Frame {
   cv::Mat gray;
+  // CV_8U, same size: 255 where the frame is strongly coloured, i.e. where a recording
+  // program drew marks or stimuli over a grey picture of the fish; empty when nothing is.
+  cv::Mat marks;
   std::string error;
 };
 
@@ -98,6 +101,10 @@ struct Observation {
   double quality = 0.0;              // 0..1
   double head_score = 0.0;           // > 0: end A looks like the head (blunter, darker)
   double blob_area_px = 0.0;         // segmented area, full-resolution pixels
+  // The thin end's ridge beyond the segmented body (a larva's faint fin-fold tail), followed
+  // until it fades: the length along which it was seen, and the length crossed under marks.
+  double tail_seen_px = 0.0;
+  double tail_hidden_px = 0.0;
   std::string flag;                  // empty: tracked
   bool ok() const { return flag.empty(); }
 };
@@ -117,6 +124,7 @@ struct ClipModel {
   double expected_area_px = 0;    // fish area on the sampled frames (0: unknown)
   double expected_length_px = 0;  // fish length on the sampled frames (0: unknown)
   std::string background_choice;  // how `automatic` decided (empty otherwise)
+  double noise_contrast = 0;      // camera noise, one sigma, as a contrast (first frame)
 };
 
 // Learns a ClipModel from sample frames (the first frame at least).
@@ -128,7 +136,8 @@ class FrameTracker {
   FrameTracker(ClipModel model, TrackOptions options);
   ~FrameTracker();
   FrameTracker(FrameTracker&&) noexcept;
-  Observation track(const cv::Mat& gray);
+  // marks: Frame::marks (may be empty).
+  Observation track(const cv::Mat& gray, const cv::Mat& marks = cv::Mat());
 
  private:
   struct State;

@@ -1,0 +1,96 @@
+// Larval zebrafish features (issue 21) on drawn image sequences whose geometry is known: the
+// faint fin-fold tail beyond the segmented body, followed along its ridge to where it ends.
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <functional>
+#include <random>
+#include <unistd.h>
+
+#include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "koi/formats.hpp"
+#include "koi/tracking.hpp"
+#include "test_util.hpp"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+fs::path temp_dir(const char* tag) { return koi::tracking::testing::temp_dir("koi_tracking_larva", tag); }
+
+// A larva pointing left with its snout at (x, y): a trunk of kTrunkPx (3 px half-width behind
+// the head, tapering to 1 px) at grey 110, then a fin fold of kFinFoldPx, 1.5 px wide, at grey
+// 176 on a background of 210: contrast 0.16, below the segmentation threshold (half the
+// trunk's contrast of 0.48) and above the follower's level (half that threshold). Drawn 8x larger and shrunk, so edges are area-weighted.
+constexpr double kTrunkPx = 30, kFinFoldPx = 15, kBackground = 210;
+
+void draw_larva(cv::Mat& img, double x, double y) {
+  constexpr int S = 8;
+  cv::Mat big(img.rows * S, img.cols * S, CV_8U, cv::Scalar(kBackground));
+  auto px = [&](double u, double v) { return cv::Point(cvRound((u + 0.5) * S - 0.5), cvRound((v + 0.5) * S - 0.5)); };
+  std::vector<cv::Point> trunk, fin;
+  for (int side = -1; side <= 1; side += 2)
+    for (int i = 0; i <= 30; ++i) {
+      double s = kTrunkPx * (side < 0 ? i : 30 - i) / 30.0;
+      double w = s < 8 ? 3.0 * std::sqrt(std::max(s, 0.3) / 8.0) : 3.0 - 2.0 * (s - 8) / (kTrunkPx - 8);
+      trunk.push_back(px(x + s, y + side * w));
+    }
+  fin = {px(x + kTrunkPx - 0.5, y - 0.75), px(x + kTrunkPx + kFinFoldPx, y - 0.75),
+         px(x + kTrunkPx + kFinFoldPx, y + 0.75), px(x + kTrunkPx - 0.5, y + 0.75)};
+  cv::fillPoly(big, std::vector<std::vector<cv::Point>>{fin}, cv::Scalar(176));
+  cv::fillPoly(big, std::vector<std::vector<cv::Point>>{trunk}, cv::Scalar(110));
+  cv::resize(big, img, img.size(), 0, 0, cv::INTER_AREA);
+}
+
+// Frames of a larva moving right by 5 px per frame (so a static background sees behind it),
+// with camera noise (sigma 2 grey levels); returns their glob.
+std::string write_larva(const fs::path& dir, int frames, const std::function<void(cv::Mat&, int)>& extra = {}) {
+  std::mt19937 rng(21);
+  std::normal_distribution<double> noise(0.0, 2.0);
+  for (int i = 0; i < frames; ++i) {
+    cv::Mat img(160, 240, CV_8U);
+    draw_larva(img, 60 + 5 * i, 80);
+    if (extra) extra(img, i);
+    for (int r = 0; r < img.rows; ++r)
+      for (int c = 0; c < img.cols; ++c)
+        img.at<uchar>(r, c) = cv::saturate_cast<uchar>(img.at<uchar>(r, c) + noise(rng));
+    char name[32];
+    std::snprintf(name, sizeof name, "larva_%02d.png", i);
+    cv::imwrite((dir / name).string(), img);
+  }
+  return (dir / "larva_*.png").string();
+}
+
+koi::tracking::TrackOptions options() { return koi::tracking::testing::drawn_options(100); }
+
+// The segmented body ends with the trunk; the midline must go on along the fin fold to its end
+// (the drawn 45 px, not the trunk's 30), and the tail length seen must be the fin fold's.
+TEST(TrackingLarva, FaintFinFoldIsFollowedAlongItsRidgeToItsEnd) {
+  fs::path dir = temp_dir("finfold");
+  const int frames = 8;
+  koi::MidlineSet m = koi::tracking::track(write_larva(dir, frames), options());
+  ASSERT_EQ(m.frames.size(), static_cast<std::size_t>(frames));
+  const auto& seen = m.meta.at("tail_seen_px");
+  ASSERT_EQ(seen.size(), m.frames.size());
+  for (const auto& f : m.frames) {
+    ASSERT_TRUE(f.ok()) << "frame " << f.frame << ": " << f.flag;
+    const double snout_x = 60 + 5 * f.frame;
+    std::printf("frame %d: length %.2f px, tail seen %.2f px, snout x %.2f, tip x %.2f\n", f.frame,
+                f.length_m * 1000, seen[f.frame].get<double>(), f.points_px.front().x(), f.points_px.back().x());
+    EXPECT_NEAR(f.points_px.front().x(), snout_x, 1.5) << "frame " << f.frame;
+    // The tip within 3 % of the length, the issue's bound for a visible tail.
+    EXPECT_NEAR(f.points_px.back().x(), snout_x + kTrunkPx + kFinFoldPx, 0.03 * (kTrunkPx + kFinFoldPx));
+    EXPECT_NEAR(f.points_px.back().y(), 80, 1.0);
+    EXPECT_NEAR(f.length_m * 1000, kTrunkPx + kFinFoldPx, 0.03 * (kTrunkPx + kFinFoldPx));
+    // The segmented trunk reaches a little past where its contrast crosses the threshold, so the
+    // fin fold seen is somewhat shorter than drawn, never longer.
+    EXPECT_GT(seen[f.frame].get<double>(), 0.6 * kFinFoldPx);
+    EXPECT_LT(seen[f.frame].get<double>(), kFinFoldPx + 1.5);
+  }
+  fs::remove_all(dir);
+}
+
+}  // namespace
