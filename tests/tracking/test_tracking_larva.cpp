@@ -45,18 +45,22 @@ void draw_larva(cv::Mat& img, double x, double y) {
   cv::resize(big, img, img.size(), 0, 0, cv::INTER_AREA);
 }
 
+double snout_x(int frame) { return 60 + 5 * frame; }
+
 // Frames of a larva moving right by 5 px per frame (so a static background sees behind it),
-// with camera noise (sigma 2 grey levels); returns their glob.
-std::string write_larva(const fs::path& dir, int frames, const std::function<void(cv::Mat&, int)>& extra = {}) {
+// with camera noise (sigma 2 grey levels); `marks` draws in colour on the BGR frame (snout x
+// given), as recording software does; returns their glob.
+std::string write_larva(const fs::path& dir, int frames, const std::function<void(cv::Mat&, double)>& marks = {}) {
   std::mt19937 rng(21);
   std::normal_distribution<double> noise(0.0, 2.0);
   for (int i = 0; i < frames; ++i) {
-    cv::Mat img(160, 240, CV_8U);
-    draw_larva(img, 60 + 5 * i, 80);
-    if (extra) extra(img, i);
-    for (int r = 0; r < img.rows; ++r)
-      for (int c = 0; c < img.cols; ++c)
-        img.at<uchar>(r, c) = cv::saturate_cast<uchar>(img.at<uchar>(r, c) + noise(rng));
+    cv::Mat grey(160, 240, CV_8U), img;
+    draw_larva(grey, snout_x(i), 80);
+    for (int r = 0; r < grey.rows; ++r)
+      for (int c = 0; c < grey.cols; ++c)
+        grey.at<uchar>(r, c) = cv::saturate_cast<uchar>(grey.at<uchar>(r, c) + noise(rng));
+    cv::cvtColor(grey, img, cv::COLOR_GRAY2BGR);
+    if (marks) marks(img, snout_x(i));
     char name[32];
     std::snprintf(name, sizeof name, "larva_%02d.png", i);
     cv::imwrite((dir / name).string(), img);
@@ -77,12 +81,12 @@ TEST(TrackingLarva, FaintFinFoldIsFollowedAlongItsRidgeToItsEnd) {
   ASSERT_EQ(seen.size(), m.frames.size());
   for (const auto& f : m.frames) {
     ASSERT_TRUE(f.ok()) << "frame " << f.frame << ": " << f.flag;
-    const double snout_x = 60 + 5 * f.frame;
+    const double snout = snout_x(f.frame);
     std::printf("frame %d: length %.2f px, tail seen %.2f px, snout x %.2f, tip x %.2f\n", f.frame,
                 f.length_m * 1000, seen[f.frame].get<double>(), f.points_px.front().x(), f.points_px.back().x());
-    EXPECT_NEAR(f.points_px.front().x(), snout_x, 1.5) << "frame " << f.frame;
+    EXPECT_NEAR(f.points_px.front().x(), snout, 1.5) << "frame " << f.frame;
     // The tip within 3 % of the length, the bound for a visible tail.
-    EXPECT_NEAR(f.points_px.back().x(), snout_x + kTrunkPx + kFinFoldPx, 0.03 * (kTrunkPx + kFinFoldPx));
+    EXPECT_NEAR(f.points_px.back().x(), snout + kTrunkPx + kFinFoldPx, 0.03 * (kTrunkPx + kFinFoldPx));
     EXPECT_NEAR(f.points_px.back().y(), 80, 1.0);
     EXPECT_NEAR(f.length_m * 1000, kTrunkPx + kFinFoldPx, 0.03 * (kTrunkPx + kFinFoldPx));
     // The segmented trunk reaches a little past where its contrast crosses the threshold, so the
@@ -91,6 +95,43 @@ TEST(TrackingLarva, FaintFinFoldIsFollowedAlongItsRidgeToItsEnd) {
     EXPECT_LT(seen[f.frame].get<double>(), kFinFoldPx + 1.5);
   }
   fs::remove_all(dir);
+}
+
+// Magenta dots such as a tracker burns in (luma 105: darker than the fin fold) are not the
+// fish: the follower crosses a dot with fin fold beyond it (hidden length reported) and stops
+// where dots cover the fin fold's end, instead of running along them.
+TEST(TrackingLarva, ColouredMarksOnTheFinFoldAreCrossedNotFollowed) {
+  const cv::Scalar magenta(255, 0, 255);
+  fs::path dir = temp_dir("marks");
+  const int frames = 6;
+  // One dot 3 px wide in the middle of the fin fold.
+  koi::MidlineSet crossed = koi::tracking::track(write_larva(dir, frames, [&](cv::Mat& img, double x) {
+    cv::rectangle(img, cv::Point(cvRound(x + kTrunkPx + 6), 79), cv::Point(cvRound(x + kTrunkPx + 8), 81), magenta, cv::FILLED);
+  }), options());
+  fs::remove_all(dir);
+  dir = temp_dir("marks_end");
+  // Dots over the fin fold's last 6 px and 6 px beyond its end.
+  koi::MidlineSet stopped = koi::tracking::track(write_larva(dir, frames, [&](cv::Mat& img, double x) {
+    for (int d = 0; d < 12; d += 3)
+      cv::circle(img, cv::Point(cvRound(x + kTrunkPx + kFinFoldPx - 6 + d), 80), 1, magenta, cv::FILLED);
+  }), options());
+  fs::remove_all(dir);
+  ASSERT_EQ(crossed.frames.size(), static_cast<std::size_t>(frames));
+  ASSERT_EQ(stopped.frames.size(), static_cast<std::size_t>(frames));
+  for (int i = 0; i < frames; ++i) {
+    const koi::MidlineFrame &c = crossed.frames[i], &s = stopped.frames[i];
+    ASSERT_TRUE(c.ok()) << c.flag;
+    ASSERT_TRUE(s.ok()) << s.flag;
+    const double hidden = crossed.meta["tail_hidden_px"][i].get<double>();
+    std::printf("frame %d: across a dot tip x %.2f (hidden %.2f px); dots at the end: tip x %.2f, seen %.2f px\n", i,
+                c.points_px.back().x() - snout_x(i), hidden, s.points_px.back().x() - snout_x(i),
+                stopped.meta["tail_seen_px"][i].get<double>());
+    EXPECT_NEAR(c.points_px.back().x(), snout_x(i) + kTrunkPx + kFinFoldPx, 0.03 * (kTrunkPx + kFinFoldPx));
+    EXPECT_GT(hidden, 2.0);
+    EXPECT_LT(hidden, 6.0);
+    // The first dot's blurred chroma starts a pixel or so before it.
+    EXPECT_NEAR(s.points_px.back().x(), snout_x(i) + kTrunkPx + kFinFoldPx - 6 - 1.5, 1.5);
+  }
 }
 
 }  // namespace

@@ -16,7 +16,21 @@ namespace fs = std::filesystem;
 namespace koi::tracking {
 namespace {
 
-void to_gray(const cv::Mat& in, cv::Mat& out) {
+// Marks drawn in colour (the same spread as libav_source.cpp's, from BGR here).
+
+void colour_marks(const cv::Mat& bgr, cv::Mat& marks) {
+  marks.release();
+  if (bgr.channels() < 3 || bgr.depth() != CV_8U) return;
+  cv::Mat ch[4], hi, lo;
+  cv::split(bgr, ch);
+  hi = cv::max(cv::max(ch[0], ch[1]), ch[2]);
+  lo = cv::min(cv::min(ch[0], ch[1]), ch[2]);
+  cv::Mat m = (hi - lo) > detail::kMarkSpread;
+  if (cv::countNonZero(m) > 0) marks = m;
+}
+
+void to_gray(const cv::Mat& in, cv::Mat& out, cv::Mat& marks) {
+  colour_marks(in, marks);
   if (in.channels() == 3) cv::cvtColor(in, out, cv::COLOR_BGR2GRAY);
   else if (in.channels() == 4) cv::cvtColor(in, out, cv::COLOR_BGRA2GRAY);
   else in.copyTo(out);
@@ -48,13 +62,14 @@ class VideoSource final : public FrameSource {
       if (count_ > 0 && read_ < count_ - 1) {
         ++read_;
         f.gray.release();
+        f.marks.release();
         f.error = kMissingFrameError;
         return true;
       }
       return false;
     }
     ++read_;
-    to_gray(bgr_, f.gray);
+    to_gray(bgr_, f.gray, f.marks);
     if (f.gray.size() != size_) size_ = f.gray.size();
     return true;
   }
@@ -109,12 +124,14 @@ class ImageSequence final : public FrameSource {
     cv::Mat img = cv::imread(path, cv::IMREAD_UNCHANGED);
     if (img.empty()) {
       f.gray.release();
+      f.marks.release();
       f.error = "cannot read image " + fs::path(path).filename().string();
     } else if (img.size() != size_) {
       f.gray.release();
+      f.marks.release();
       f.error = "image size differs from the first image";
     } else {
-      to_gray(img, f.gray);
+      to_gray(img, f.gray, f.marks);
     }
     return true;
   }

@@ -8,10 +8,15 @@ extern "C" {
 #include <libavcodec/avcodec.h>
 #include <libavformat/avformat.h>
 #include <libavutil/imgutils.h>
+#include <libavutil/pixdesc.h>
 #include <libswscale/swscale.h>
 }
 
+#include <algorithm>
+#include <cstdlib>
+
 #include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
 
 namespace koi::tracking::detail {
 namespace {
@@ -31,6 +36,36 @@ bool is_planar_yuv(AVPixelFormat f, bool& full_range) {
     default:
       return false;
   }
+}
+
+// Marks drawn in colour over a grey picture (a tracker's dots, a projected stimulus) from the
+// chroma planes: the spread max(R,G,B) - min(R,G,B) that the pixel's chroma gives (BT.601).
+
+void chroma_marks(const AVFrame* frame, AVPixelFormat fmt, bool full_range, cv::Mat& marks) {
+  const AVPixFmtDescriptor* d = av_pix_fmt_desc_get(fmt);
+  marks.release();
+  if (!d || d->nb_components < 3 || (d->flags & AV_PIX_FMT_FLAG_RGB) || fmt == AV_PIX_FMT_NV12 ||
+      fmt == AV_PIX_FMT_NV21)
+    return;
+  const int cw = AV_CEIL_RSHIFT(frame->width, d->log2_chroma_w), ch = AV_CEIL_RSHIFT(frame->height, d->log2_chroma_h);
+  // Limited-range chroma spans 224 levels, full range 255; spread scaled to 8-bit RGB, x1024.
+  const int scale = full_range ? 1024 : 1024 * 255 / 224;
+  cv::Mat small(ch, cw, CV_8U, cv::Scalar(0));
+  bool any = false;
+  for (int y = 0; y < ch; ++y) {
+    const uint8_t* u = frame->data[1] + y * frame->linesize[1];
+    const uint8_t* v = frame->data[2] + y * frame->linesize[2];
+    uchar* o = small.ptr<uchar>(y);
+    for (int x = 0; x < cw; ++x) {
+      const int du = u[x] - 128, dv = v[x] - 128;
+      if (std::abs(du) + std::abs(dv) < 8) continue;  // grey: most pixels of most videos
+      // R - Y, G - Y, B - Y in units of 1/1024.
+      const int r = 1436 * dv, g = -352 * du - 731 * dv, b = 1815 * du;
+      const long spread = static_cast<long>(std::max({r, g, b}) - std::min({r, g, b})) * scale / 1024;
+      if (spread > kMarkSpread * 1024L) o[x] = 255, any = true;
+    }
+  }
+  if (any) cv::resize(small, marks, {frame->width, frame->height}, 0, 0, cv::INTER_NEAREST);
 }
 
 class LibavSource final : public FrameSource {
@@ -88,7 +123,7 @@ class LibavSource final : public FrameSource {
     while (true) {
       int r = avcodec_receive_frame(ctx_, frame_);
       if (r == 0) {
-        convert(f.gray);
+        convert(f.gray, f.marks);
         ++read_;
         return true;
       }
@@ -96,6 +131,7 @@ class LibavSource final : public FrameSource {
       if (r != AVERROR(EAGAIN)) {
         ++read_;
         f.gray.release();
+        f.marks.release();
         f.error = "not decodable (corrupt frame)";
         return true;
       }
@@ -112,6 +148,7 @@ class LibavSource final : public FrameSource {
         if (s < 0 && s != AVERROR(EAGAIN)) {
           ++read_;
           f.gray.release();
+          f.marks.release();
           f.error = "not decodable (corrupt frame)";
           return true;
         }
@@ -123,6 +160,7 @@ class LibavSource final : public FrameSource {
     if (announced_ > 0 && read_ < announced_ - 1) {
       ++read_;
       f.gray.release();
+      f.marks.release();
       f.error = kMissingFrameError;
       return true;
     }
@@ -134,12 +172,14 @@ class LibavSource final : public FrameSource {
   bool is_video() const override { return true; }
 
  private:
-  void convert(cv::Mat& gray) {
+  void convert(cv::Mat& gray, cv::Mat& marks) {
     const int w = frame_->width, h = frame_->height;
     auto fmt = static_cast<AVPixelFormat>(frame_->format);
     bool full = false;
+    marks.release();
     if (is_planar_yuv(fmt, full)) {
       if (frame_->color_range == AVCOL_RANGE_JPEG) full = true;
+      chroma_marks(frame_, fmt, full, marks);
       cv::Mat y(h, w, CV_8U, frame_->data[0], frame_->linesize[0]);
       if (full) y.copyTo(gray);
       else cv::LUT(y, lut_, gray);  // limited range 16..235 to 0..255, as OpenCV's BGR would be

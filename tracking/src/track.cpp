@@ -260,7 +260,7 @@ ObservedClip observe_frames(const std::string& input, FrameSource& src, const Tr
       track_one(f);
       continue;
     }
-    pending_bytes += f.gray.total();
+    pending_bytes += f.gray.total() + f.marks.total();
     pending.push_back(std::move(f));
     f = Frame{};
     if (!sampled && !pending.back().gray.empty()) start({pending.back().gray});
