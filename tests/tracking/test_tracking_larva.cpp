@@ -134,4 +134,33 @@ TEST(TrackingLarva, ColouredMarksOnTheFinFoldAreCrossedNotFollowed) {
   }
 }
 
+// Two larvae in one arena: koi tracks one fish per video, so it must say so rather than take
+// whichever scores better in each frame; an arena around one of them tracks that one.
+TEST(TrackingLarva, TwoLarvaeAreRefusedUnlessAnArenaPicksOne) {
+  fs::path dir = temp_dir("two");
+  const int frames = 10;
+  const std::string input = write_larva(dir, frames, [&](cv::Mat& img, double x) {
+    cv::Mat grey(img.size(), CV_8U), second;
+    cv::cvtColor(img, grey, cv::COLOR_BGR2GRAY);
+    draw_larva(second = cv::Mat(img.size(), CV_8U), 230 - x, 125);  // the second swims the other way, lower
+    cv::min(grey, second, grey);
+    cv::cvtColor(grey, img, cv::COLOR_GRAY2BGR);
+  });
+  koi::tracking::TrackOptions o = options();
+  try {
+    koi::tracking::track(input, o);
+    ADD_FAILURE() << "two larvae were tracked as one";
+  } catch (const koi::tracking::TrackingError& e) {
+    EXPECT_NE(std::string(e.what()).find("more than one fish"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find(input), std::string::npos) << e.what();
+  }
+  o.arena_x_px = 120, o.arena_y_px = 50, o.arena_radius_px = 45;  // the upper one only
+  koi::MidlineSet m = koi::tracking::track(input, o);
+  ASSERT_EQ(m.frames.size(), static_cast<std::size_t>(frames));
+  EXPECT_EQ(m.meta["several_fish"]["with_another_fish_like_object"].get<int>(), 0);
+  for (const auto& f : m.frames)
+    if (f.ok()) EXPECT_NEAR(f.points_px.front().y(), 80, 2.0) << "frame " << f.frame;
+  fs::remove_all(dir);
+}
+
 }  // namespace

@@ -205,6 +205,7 @@ struct Trial {
   std::vector<Observation> obs;  // per sampled frame
   int tracked = 0;
   int static_structures = 0;  // tracked "fish" that are also in the static image
+  int several_fish = 0;       // tracked frames with another fish-like object
   double length_cv = 0;
   double median_area_px = 0, median_length_px = 0;
 };
@@ -245,12 +246,14 @@ double change_along(const Observation& o, const cv::Mat& frame, const cv::Mat& s
 
 Trial trial(const ClipModel& m, const std::vector<cv::Mat>& samples, const TrackOptions& opt) {
   FrameTracker tracker(m, opt);
+  tracker.count_other_fish(true);
   std::vector<double> lengths, areas;
   Trial t;
   for (const cv::Mat& s : samples) {
     t.obs.push_back(tracker.track(s));
     const Observation& o = t.obs.back();
     if (!o.ok()) continue;
+    if (o.other_fish > 0) ++t.several_fish;
     lengths.push_back(o.length_px);
     areas.push_back(o.blob_area_px);
   }
@@ -369,6 +372,7 @@ ClipModel learn_clip_model(const std::vector<cv::Mat>& samples, const TrackOptio
     std::string variant;
     ClipModel m = learn_static(samples, opt, t, variant);
     m.background_choice = "static (" + variant + "): " + describe("static", t, samples.size());
+    m.sampled_frames = static_cast<int>(samples.size()), m.frames_with_several_fish = t.several_fish;
     return m;
   }
   if (opt.background != Background::automatic) return learn_one(samples, opt, opt.background);
@@ -390,6 +394,8 @@ ClipModel learn_clip_model(const std::vector<cv::Mat>& samples, const TrackOptio
   const int flat_moving = tf.tracked - tf.static_structures;
   bool use_static = ts.tracked > flat_moving || (ts.tracked == flat_moving && ts.tracked > 0 && ts.length_cv < tf.length_cv);
   ClipModel m = use_static ? std::move(fixed) : std::move(flat);
+  m.sampled_frames = static_cast<int>(samples.size());
+  m.frames_with_several_fish = use_static ? ts.several_fish : tf.several_fish;
   m.background_choice = std::string(use_static ? "static" : "flat") + ": " +
                         describe(("static (" + variant + ")").c_str(), ts, samples.size()) + ", " +
                         describe("flat", tf, samples.size());

@@ -89,6 +89,31 @@ RidgeExtension extend_thin_end(MidlineResult& mr, const ContrastSampler& f, cons
   return ext;
 }
 
+// Other blobs that pass for the same kind of fish as the one chosen (blobs[chosen]): about as
+// large and as dark, away from the image border, with a segmented midline within 30 % of its
+// segmented length (length_px, before the tail's ridge).
+// Scores do not matter here (they favour the fish's previous place, which a second fish is not).
+int other_fish_in(const std::vector<Blob>& blobs, std::size_t chosen, const cv::Mat& labels, int k,
+                     const ContrastSampler& f, double length_px, const TrackOptions& opt) {
+  const Blob& fish = blobs[chosen];
+  int n = 0;
+  for (std::size_t c = 0; c < blobs.size(); ++c) {
+    const Blob& b = blobs[c];
+    if (c == chosen || b.touches_border || b.area < 0.5 * fish.area || b.area > 2.0 * fish.area ||
+        b.sum_contrast < 0.3 * fish.sum_contrast)
+      continue;
+    cv::Mat mask = blob_mask(labels, b);
+    cv::Point origin(b.box.x * k, b.box.y * k);
+    MidlineResult mr;
+    std::string why;
+    const double F = fish_contrast(mask, origin, k, f);
+    if (F > 0 && extract_midline(mask, origin, k, f, opt.edge_fraction * F, opt.points, mr, why) &&
+        std::abs(mr.length_px / length_px - 1.0) < 0.3)
+      ++n;
+  }
+  return n;
+}
+
 }  // namespace
 
 struct FrameTracker::State {
@@ -99,6 +124,7 @@ struct FrameTracker::State {
   cv::Mat median_small, static_small, static_mean;
   StaticScratch static_tmp;
   bool have_prev = false;
+  bool count_others = false;
   cv::Point2d prev_centroid;
   double prev_area = 0, prev_length_small = 0;
   // Scratch, reused between frames.
@@ -129,6 +155,7 @@ FrameTracker::FrameTracker(ClipModel model, TrackOptions options) : state_(std::
 
 FrameTracker::~FrameTracker() = default;
 FrameTracker::FrameTracker(FrameTracker&&) noexcept = default;
+void FrameTracker::count_other_fish(bool on) { state_->count_others = on; }
 
 Observation FrameTracker::track(const cv::Mat& gray, const cv::Mat& marks) {
   State& s = *state_;
@@ -190,6 +217,7 @@ Observation FrameTracker::track(const cv::Mat& gray, const cv::Mat& marks) {
     // of seven samples of noise stays below that). Lower, the real clips' follower runs on
     // along compression noise and drawn dots: their length CV grows (looming 12.4 -> 13.4 %).
     const double ridge_level = std::max(4.0 * s.model.noise_contrast, 0.5 * s.model.threshold_contrast);
+    const double segmented_length_px = mr.length_px;  // before the tail's ridge, as other_fish_in measures
     const RidgeExtension tail = extend_thin_end(mr, sampler, marks, ridge_level, s.opt.points);
     if (s.model.expected_length_px > 0 && std::abs(std::log(mr.length_px / s.model.expected_length_px)) > std::log(1.6)) {
       why = "no fish found (no blob of the fish's length)";
@@ -230,6 +258,7 @@ Observation FrameTracker::track(const cv::Mat& gray, const cv::Mat& marks) {
       obs.flag = s.model.round_arena ? "fish touches the arena edge" : "fish touches the edge of the region of interest";
       obs.quality *= 0.5;
     }
+    if (s.count_others) obs.other_fish = other_fish_in(blobs, c, s.labels, k, sampler, segmented_length_px, s.opt);
     s.have_prev = true;
     s.prev_centroid = b.centroid;
     s.prev_area = b.area;

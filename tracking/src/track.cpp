@@ -175,6 +175,9 @@ nlohmann::json clip_meta(const TrackOptions& opt, const ClipModel& model, bool i
       {"scale_source", opt.pixels_per_metre > 0 ? "pixels_per_metre" : "body_length"},
       {"interrupted", interrupted}};
   if (!model.background_choice.empty()) meta["background_choice"] = model.background_choice;
+  if (model.sampled_frames > 0)
+    meta["several_fish"] = {{"sampled_frames", model.sampled_frames},
+                            {"with_another_fish_like_object", model.frames_with_several_fish}};
   if (opt.body_length_m > 0) meta["body_length_m"] = opt.body_length_m;
   if (!opt.camera_offsets_path.empty()) meta["camera_offsets"] = opt.camera_offsets_path;
   if (!opt.roi_mask_path.empty()) meta["roi_mask"] = opt.roi_mask_path;
@@ -301,6 +304,14 @@ MidlineSet track(const std::string& input, const TrackOptions& opt, const Progre
   if (!opt.camera_offsets_path.empty()) camera = read_camera_offsets(opt.camera_offsets_path);
 
   ObservedClip clip = observe_frames(input, *src, opt, progress, stop);
+  // One fish per video: a second one would be taken for the first whenever it scores better,
+  // and the midlines would switch between them without a word.
+  const ClipModel& model = clip.model;
+  if (model.frames_with_several_fish >= std::max(3, (model.sampled_frames + 1) / 2))
+    throw TrackingError(input + ": more than one fish (" + std::to_string(model.frames_with_several_fish) + " of " +
+                        std::to_string(model.sampled_frames) +
+                        " sampled frames hold another fish-like object); koi tracks one fish per video: give "
+                        "--arena X,Y,R or --roi MASK around one of them");
   std::vector<Observation>& obs = clip.obs;
   const int total = src->frame_count();
 

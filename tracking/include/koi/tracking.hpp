@@ -105,6 +105,7 @@ struct Observation {
   // until it fades: the length along which it was seen, and the length crossed under marks.
   double tail_seen_px = 0.0;
   double tail_hidden_px = 0.0;
+  int other_fish = 0;  // other fish-like objects in the frame (FrameTracker::count_other_fish)
   std::string flag;                  // empty: tracked
   bool ok() const { return flag.empty(); }
 };
@@ -125,6 +126,8 @@ struct ClipModel {
   double expected_length_px = 0;  // fish length on the sampled frames (0: unknown)
   std::string background_choice;  // how `automatic` decided (empty otherwise)
   double noise_contrast = 0;      // camera noise, one sigma, as a contrast (first frame)
+  int sampled_frames = 0;          // frames the model was learnt from
+  int frames_with_several_fish = 0;  // of those, tracked ones with another fish-like object
 };
 
 // Learns a ClipModel from sample frames (the first frame at least).
@@ -138,6 +141,9 @@ class FrameTracker {
   FrameTracker(FrameTracker&&) noexcept;
   // marks: Frame::marks (may be empty).
   Observation track(const cv::Mat& gray, const cv::Mat& marks = cv::Mat());
+  // Also count, in each tracked frame, other objects that pass for the same kind of fish
+  // (Observation::other_fish); costs a midline per such object, so only the clip model does.
+  void count_other_fish(bool on);
 
  private:
   struct State;
