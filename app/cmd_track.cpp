@@ -113,6 +113,9 @@ void register_track(CLI::App& app) {
   cmd->add_option("--camera-offsets", args->opt.camera_offsets_path,
                   "CSV frame,x_m,y_m: world position in metres of image point (0,0) (top-left pixel centre), per frame")
       ->check(CLI::ExistingFile);
+  cmd->add_flag("--head-fixed", args->opt.head_fixed,
+                "Head-fixed preparation (head pinned, tail free): the head is the end that stays put; the output says "
+                "it has no free-swimming trajectory (meta head_fixed)");
   cmd->add_option("--median-samples", args->opt.median_samples, "Frames sampled for --background auto, median or static (count, default 25)")
       ->check(CLI::Range(3, 1000));
   cmd->callback([args] { run_track(*args); });

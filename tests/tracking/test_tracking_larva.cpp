@@ -134,6 +134,37 @@ TEST(TrackingLarva, ColouredMarksOnTheFinFoldAreCrossedNotFollowed) {
   }
 }
 
+// A head-fixed preparation: the snout pinned at (60, 80), the body swinging about it by up to
+// 25 degrees. --head-fixed says so in the output (meta head_fixed, for the later stages) and
+// keeps the pinned end as the head.
+TEST(TrackingLarva, HeadFixedPreparationIsMarkedAndKeepsThePinnedEndAsHead) {
+  fs::path dir = temp_dir("pinned");
+  const int frames = 12;
+  for (int i = 0; i < frames; ++i) {
+    cv::Mat img(160, 240, CV_8U);
+    draw_larva(img, 60, 80);
+    const double angle_deg = 25.0 * std::sin(2.0 * 3.14159265358979 * i / 6.0);
+    cv::warpAffine(img, img, cv::getRotationMatrix2D({60.f, 80.f}, angle_deg, 1.0), img.size(), cv::INTER_LINEAR,
+                   cv::BORDER_CONSTANT, cv::Scalar(kBackground));
+    char name[32];
+    std::snprintf(name, sizeof name, "pinned_%02d.png", i);
+    cv::imwrite((dir / name).string(), img);
+  }
+  koi::tracking::TrackOptions o = options();
+  o.background = koi::tracking::Background::flat;  // the pinned snout would be static background
+  EXPECT_FALSE(koi::tracking::track((dir / "pinned_*.png").string(), o).meta.at("head_fixed").get<bool>());
+  o.head_fixed = true;
+  koi::MidlineSet m = koi::tracking::track((dir / "pinned_*.png").string(), o);
+  EXPECT_TRUE(m.meta.at("head_fixed").get<bool>());
+  ASSERT_EQ(m.frames.size(), static_cast<std::size_t>(frames));
+  for (const auto& f : m.frames) {
+    ASSERT_TRUE(f.ok()) << "frame " << f.frame << ": " << f.flag;
+    EXPECT_NEAR(f.points_px.front().x(), 60, 1.5) << "frame " << f.frame;
+    EXPECT_NEAR(f.points_px.front().y(), 80, 1.5) << "frame " << f.frame;
+  }
+  fs::remove_all(dir);
+}
+
 // Two larvae in one arena: koi tracks one fish per video, so it must say so rather than take
 // whichever scores better in each frame; an arena around one of them tracks that one.
 TEST(TrackingLarva, TwoLarvaeAreRefusedUnlessAnArenaPicksOne) {

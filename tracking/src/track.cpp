@@ -117,6 +117,33 @@ double median_of(std::vector<double> v) {
   return v[v.size() / 2];
 }
 
+// A head-fixed preparation: the head is the end that stays put. The Viterbi pass labels the
+// ends consistently from frame to frame (even where it gets the whole clip backwards): of its
+// two sets of ends, the one that spreads less about its per-coordinate median is the pinned
+// head, and every frame then takes the end nearer that place, so no frame can flip.
+void pin_heads(const std::vector<Observation>& obs, std::vector<bool>& a_is_head) {
+  std::vector<cv::Point2d> ends[2];  // [0]: called heads, [1]: called tails
+  for (std::size_t i = 0; i < obs.size(); ++i) {
+    if (obs[i].points.empty()) continue;
+    ends[0].push_back(a_is_head[i] ? obs[i].points.front() : obs[i].points.back());
+    ends[1].push_back(a_is_head[i] ? obs[i].points.back() : obs[i].points.front());
+  }
+  if (ends[0].empty()) return;
+  cv::Point2d place[2];
+  double spread[2];
+  for (int e = 0; e < 2; ++e) {
+    std::vector<double> xs, ys, d;
+    for (const auto& p : ends[e]) xs.push_back(p.x), ys.push_back(p.y);
+    place[e] = {median_of(xs), median_of(ys)};
+    for (const auto& p : ends[e]) d.push_back(cv::norm(p - place[e]));
+    spread[e] = median_of(d);
+  }
+  const cv::Point2d pin = spread[0] <= spread[1] ? place[0] : place[1];
+  for (std::size_t i = 0; i < obs.size(); ++i)
+    if (!obs[i].points.empty())
+      a_is_head[i] = cv::norm(obs[i].points.front() - pin) <= cv::norm(obs[i].points.back() - pin);
+}
+
 // Appends one MidlineFrame per observation: head first, scale and camera offsets applied,
 // lengths far from the clip's median flagged. Returns the number of flagged frames.
 int append_frames(std::vector<Observation>& obs, const std::vector<bool>& a_is_head,
@@ -333,10 +360,13 @@ MidlineSet track(const std::string& input, const TrackOptions& opt, const Progre
     if (it != camera.end()) offsets_px[i] = {it->second.x * ppm, -it->second.y * ppm};
   }
   std::vector<bool> a_is_head = choose_heads(obs, offsets_px);
+  if (opt.head_fixed) pin_heads(obs, a_is_head);
 
   out.world_coordinates = !camera.empty();
   const int flagged = append_frames(obs, a_is_head, camera, median_length, out);
   out.meta = clip_meta(opt, clip.model, src->is_video(), flagged, median_length, clip.interrupted);
+  // Read by the later stages: a pinned head has no free-swimming trajectory to fit or simulate.
+  out.meta["head_fixed"] = opt.head_fixed;
   // The frames the container announced that the file ends before: all at the end of the clip.
   int missing = 0;
   for (auto it = out.frames.rbegin(); it != out.frames.rend() && it->flag == kMissingFrameError; ++it) ++missing;

@@ -57,6 +57,9 @@ struct TrackOptions {
   std::string camera_offsets_path;  // optional CSV frame,x_m,y_m: world position of pixel (0,0)
   int median_samples = 25;          // frames sampled for the median/static/auto background
   bool threaded = true;             // decode on a second thread
+  // A head-fixed preparation (the head pinned, only the tail moves): the head is the end that
+  // stays put, and meta "head_fixed" tells later stages there is no free-swimming trajectory.
+  bool head_fixed = false;
 };
 
 // The error of a frame the container announced but the file does not hold (a truncated video):
