@@ -94,7 +94,7 @@ RidgeExtension extend_thin_end(MidlineResult& mr, const ContrastSampler& f, cons
 // segmented length (length_px, before the tail's ridge).
 // Scores do not matter here (they favour the fish's previous place, which a second fish is not).
 int other_fish_in(const std::vector<Blob>& blobs, std::size_t chosen, const cv::Mat& labels, int k,
-                     const ContrastSampler& f, double length_px, const TrackOptions& opt) {
+                  const ContrastSampler& f, double length_px, const TrackOptions& opt) {
   const Blob& fish = blobs[chosen];
   int n = 0;
   for (std::size_t c = 0; c < blobs.size(); ++c) {

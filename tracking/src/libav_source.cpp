@@ -48,6 +48,18 @@ void chroma_marks(const AVFrame* frame, AVPixelFormat fmt, bool full_range, cv::
       fmt == AV_PIX_FMT_NV21)
     return;
   const int cw = AV_CEIL_RSHIFT(frame->width, d->log2_chroma_w), ch = AV_CEIL_RSHIFT(frame->height, d->log2_chroma_h);
+  // Grey video (most of it) is ruled out with OpenCV's vectorised operations first: a spread
+  // above kMarkSpread needs |U - 128| + |V - 128| of at least 12 (the largest weight is 1.8).
+  // A per-pixel pass over 1920x1080's chroma halved the decoding rate of grey MJPEG.
+  cv::Mat u_plane(ch, cw, CV_8U, frame->data[1], frame->linesize[1]);
+  cv::Mat v_plane(ch, cw, CV_8U, frame->data[2], frame->linesize[2]);
+  cv::Mat du_abs, dv_abs;
+  cv::absdiff(u_plane, cv::Scalar(128), du_abs);
+  cv::absdiff(v_plane, cv::Scalar(128), dv_abs);
+  cv::add(du_abs, dv_abs, du_abs);  // saturating
+  double most = 0;
+  cv::minMaxLoc(du_abs, nullptr, &most);
+  if (most < 12) return;
   // Limited-range chroma spans 224 levels, full range 255; spread scaled to 8-bit RGB, x1024.
   const int scale = full_range ? 1024 : 1024 * 255 / 224;
   cv::Mat small(ch, cw, CV_8U, cv::Scalar(0));
