@@ -335,7 +335,9 @@ ClipModel learn_static(const std::vector<cv::Mat>& samples, const TrackOptions& 
   ClipModel plain = learn_one(samples, opt, Background::static_camera);
   t = calibrate(plain, samples, opt);
   variant = "plain";
-  if (!(plain.expected_length_px > 0)) return plain;
+  // Tracking every sampled frame leaves the second variant only a steadier length to win by,
+  // not worth learning it again (0.3-0.7 s of CPU for 25 full frames at 1080p).
+  if (!(plain.expected_length_px > 0) || t.tracked == static_cast<int>(samples.size())) return plain;
   ClipModel norm = learn_one(samples, opt, Background::static_camera, 2.5 * plain.expected_length_px);
   Trial tn = calibrate(norm, samples, opt);
   if (!better(tn, t)) return plain;
