@@ -117,6 +117,33 @@ double median_of(std::vector<double> v) {
   return v[v.size() / 2];
 }
 
+// A head-fixed preparation: the head is the end that stays put. The Viterbi pass labels the
+// ends consistently from frame to frame (even where it gets the whole clip backwards): of its
+// two sets of ends, the one that spreads less about its per-coordinate median is the pinned
+// head, and every frame then takes the end nearer that place, so no frame can flip.
+void pin_heads(const std::vector<Observation>& obs, std::vector<bool>& a_is_head) {
+  std::vector<cv::Point2d> ends[2];  // [0]: called heads, [1]: called tails
+  for (std::size_t i = 0; i < obs.size(); ++i) {
+    if (obs[i].points.empty()) continue;
+    ends[0].push_back(a_is_head[i] ? obs[i].points.front() : obs[i].points.back());
+    ends[1].push_back(a_is_head[i] ? obs[i].points.back() : obs[i].points.front());
+  }
+  if (ends[0].empty()) return;
+  cv::Point2d place[2];
+  double spread[2];
+  for (int e = 0; e < 2; ++e) {
+    std::vector<double> xs, ys, d;
+    for (const auto& p : ends[e]) xs.push_back(p.x), ys.push_back(p.y);
+    place[e] = {median_of(xs), median_of(ys)};
+    for (const auto& p : ends[e]) d.push_back(cv::norm(p - place[e]));
+    spread[e] = median_of(d);
+  }
+  const cv::Point2d pin = spread[0] <= spread[1] ? place[0] : place[1];
+  for (std::size_t i = 0; i < obs.size(); ++i)
+    if (!obs[i].points.empty())
+      a_is_head[i] = cv::norm(obs[i].points.front() - pin) <= cv::norm(obs[i].points.back() - pin);
+}
+
 // Appends one MidlineFrame per observation: head first, scale and camera offsets applied,
 // lengths far from the clip's median flagged. Returns the number of flagged frames.
 int append_frames(std::vector<Observation>& obs, const std::vector<bool>& a_is_head,
@@ -175,6 +202,9 @@ nlohmann::json clip_meta(const TrackOptions& opt, const ClipModel& model, bool i
       {"scale_source", opt.pixels_per_metre > 0 ? "pixels_per_metre" : "body_length"},
       {"interrupted", interrupted}};
   if (!model.background_choice.empty()) meta["background_choice"] = model.background_choice;
+  if (model.sampled_frames > 0)
+    meta["several_fish"] = {{"sampled_frames", model.sampled_frames},
+                            {"with_another_fish_like_object", model.frames_with_several_fish}};
   if (opt.body_length_m > 0) meta["body_length_m"] = opt.body_length_m;
   if (!opt.camera_offsets_path.empty()) meta["camera_offsets"] = opt.camera_offsets_path;
   if (!opt.roi_mask_path.empty()) meta["roi_mask"] = opt.roi_mask_path;
@@ -227,7 +257,7 @@ ObservedClip observe_frames(const std::string& input, FrameSource& src, const Tr
   auto track_one = [&](const Frame& f) {
     Observation o;
     if (f.gray.empty()) o.flag = f.error.empty() ? "empty frame" : f.error;
-    else o = tracker->track(f.gray);
+    else o = tracker->track(f.gray, f.marks);
     c.obs.push_back(std::move(o));
     if (progress) progress(static_cast<int>(c.obs.size()), total);
   };
@@ -260,7 +290,7 @@ ObservedClip observe_frames(const std::string& input, FrameSource& src, const Tr
       track_one(f);
       continue;
     }
-    pending_bytes += f.gray.total();
+    pending_bytes += f.gray.total() + f.marks.total();
     pending.push_back(std::move(f));
     f = Frame{};
     if (!sampled && !pending.back().gray.empty()) start({pending.back().gray});
@@ -301,6 +331,14 @@ MidlineSet track(const std::string& input, const TrackOptions& opt, const Progre
   if (!opt.camera_offsets_path.empty()) camera = read_camera_offsets(opt.camera_offsets_path);
 
   ObservedClip clip = observe_frames(input, *src, opt, progress, stop);
+  // One fish per video: a second one would be taken for the first whenever it scores better,
+  // and the midlines would switch between them without a word.
+  const ClipModel& model = clip.model;
+  if (model.frames_with_several_fish >= std::max(3, (model.sampled_frames + 1) / 2))
+    throw TrackingError(input + ": more than one fish (" + std::to_string(model.frames_with_several_fish) + " of " +
+                        std::to_string(model.sampled_frames) +
+                        " sampled frames hold another fish-like object); koi tracks one fish per video: give "
+                        "--arena X,Y,R or --roi MASK around one of them");
   std::vector<Observation>& obs = clip.obs;
   const int total = src->frame_count();
 
@@ -322,13 +360,25 @@ MidlineSet track(const std::string& input, const TrackOptions& opt, const Progre
     if (it != camera.end()) offsets_px[i] = {it->second.x * ppm, -it->second.y * ppm};
   }
   std::vector<bool> a_is_head = choose_heads(obs, offsets_px);
+  if (opt.head_fixed) pin_heads(obs, a_is_head);
 
   out.world_coordinates = !camera.empty();
   const int flagged = append_frames(obs, a_is_head, camera, median_length, out);
   out.meta = clip_meta(opt, clip.model, src->is_video(), flagged, median_length, clip.interrupted);
+  // Read by the later stages: a pinned head has no free-swimming trajectory to fit or simulate.
+  out.meta["head_fixed"] = opt.head_fixed;
   // The frames the container announced that the file ends before: all at the end of the clip.
   int missing = 0;
   for (auto it = out.frames.rbegin(); it != out.frames.rend() && it->flag == kMissingFrameError; ++it) ++missing;
+  // Per frame (null where no midline was found): the faint tail's ridge beyond the segmented
+  // body, seen and hidden under drawn marks (docs/tracking.md).
+  nlohmann::json seen = nlohmann::json::array(), hidden = nlohmann::json::array();
+  for (const Observation& o : obs) {
+    seen.push_back(o.points.empty() ? nlohmann::json() : nlohmann::json(o.tail_seen_px));
+    hidden.push_back(o.points.empty() ? nlohmann::json() : nlohmann::json(o.tail_hidden_px));
+  }
+  out.meta["tail_seen_px"] = std::move(seen);
+  out.meta["tail_hidden_px"] = std::move(hidden);
   if (missing > 0) out.meta["truncated"] = {{"frames_announced", total}, {"frames_missing_at_end", missing}};
   return out;
 }

@@ -57,6 +57,9 @@ struct TrackOptions {
   std::string camera_offsets_path;  // optional CSV frame,x_m,y_m: world position of pixel (0,0)
   int median_samples = 25;          // frames sampled for the median/static/auto background
   bool threaded = true;             // decode on a second thread
+  // A head-fixed preparation (the head pinned, only the tail moves): the head is the end that
+  // stays put, and meta "head_fixed" tells later stages there is no free-swimming trajectory.
+  bool head_fixed = false;
 };
 
 // The error of a frame the container announced but the file does not hold (a truncated video):
@@ -66,6 +69,9 @@ inline constexpr const char* kMissingFrameError = "not decodable (video truncate
 // One frame as read: an 8-bit grey image, or empty with a reason when it could not be read.
 struct Frame {
   cv::Mat gray;
+  // CV_8U, same size: 255 where the frame is strongly coloured, i.e. where a recording
+  // program drew marks or stimuli over a grey picture of the fish; empty when nothing is.
+  cv::Mat marks;
   std::string error;
 };
 
@@ -98,6 +104,11 @@ struct Observation {
   double quality = 0.0;              // 0..1
   double head_score = 0.0;           // > 0: end A looks like the head (blunter, darker)
   double blob_area_px = 0.0;         // segmented area, full-resolution pixels
+  // The thin end's ridge beyond the segmented body (a larva's faint fin-fold tail), followed
+  // until it fades: the length along which it was seen, and the length crossed under marks.
+  double tail_seen_px = 0.0;
+  double tail_hidden_px = 0.0;
+  int other_fish = 0;  // other fish-like objects in the frame (FrameTracker::count_other_fish)
   std::string flag;                  // empty: tracked
   bool ok() const { return flag.empty(); }
 };
@@ -117,6 +128,9 @@ struct ClipModel {
   double expected_area_px = 0;    // fish area on the sampled frames (0: unknown)
   double expected_length_px = 0;  // fish length on the sampled frames (0: unknown)
   std::string background_choice;  // how `automatic` decided (empty otherwise)
+  double noise_contrast = 0;      // camera noise, one sigma, as a contrast (first frame)
+  int sampled_frames = 0;          // frames the model was learnt from
+  int frames_with_several_fish = 0;  // of those, tracked ones with another fish-like object
 };
 
 // Learns a ClipModel from sample frames (the first frame at least).
@@ -128,7 +142,11 @@ class FrameTracker {
   FrameTracker(ClipModel model, TrackOptions options);
   ~FrameTracker();
   FrameTracker(FrameTracker&&) noexcept;
-  Observation track(const cv::Mat& gray);
+  // marks: Frame::marks (may be empty).
+  Observation track(const cv::Mat& gray, const cv::Mat& marks = cv::Mat());
+  // Also count, in each tracked frame, other objects that pass for the same kind of fish
+  // (Observation::other_fish); costs a midline per such object, so only the clip model does.
+  void count_other_fish(bool on);
 
  private:
   struct State;
