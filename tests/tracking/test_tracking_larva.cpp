@@ -189,8 +189,11 @@ TEST(TrackingLarva, TwoLarvaeAreRefusedUnlessAnArenaPicksOne) {
   koi::MidlineSet m = koi::tracking::track(input, o);
   ASSERT_EQ(m.frames.size(), static_cast<std::size_t>(frames));
   EXPECT_EQ(m.meta["several_fish"]["with_another_fish_like_object"].get<int>(), 0);
-  for (const auto& f : m.frames)
-    if (f.ok()) EXPECT_NEAR(f.points_px.front().y(), 80, 2.0) << "frame " << f.frame;
+  for (const auto& f : m.frames) {
+    if (f.ok()) {
+      EXPECT_NEAR(f.points_px.front().y(), 80, 2.0) << "frame " << f.frame;
+    }
+  }
   fs::remove_all(dir);
 }
 
