@@ -15,7 +15,9 @@ option(KOI_BUILD_BENCH "Build the benchmarks" ON)
 
 add_compile_options(-Wall -Wextra -Wpedantic)
 if(KOI_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
+  # -fno-sanitize-recover: undefined behaviour aborts the test like an ASan error, instead of a
+  # message in the output of a test that still passes.
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
   # Eigen stops trusting malloc's alignment under ASan (__SANITIZE_ADDRESS__) and switches to its
   # own offset allocation, while Debian's libceres, built without ASan, frees Eigen buffers with
