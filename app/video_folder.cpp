@@ -214,8 +214,7 @@ int threads_per_video(int jobs) {
   return static_cast<int>(std::max(1u, cores / static_cast<unsigned>(std::max(1, jobs))));
 }
 
-// A Python string literal (JSON's escapes are Python's for these characters).
-std::string py(const std::string& s) { return json(s).dump(); }
+const auto py = study::python_string;
 
 // DIR/Snakefile: rule video (output <name>/batch.status.json) is `koi run FOLDER -o DIR --only
 // FILE [flags]`, rule index is `koi run FOLDER -o DIR --index [flags]`: the local batch's own

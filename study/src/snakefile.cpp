@@ -8,9 +8,10 @@ namespace koi::study {
 
 namespace fs = std::filesystem;
 
+std::string python_string(const std::string& s) { return nlohmann::json(s).dump(); }
+
 namespace {
-// A Python string literal (JSON's escapes are Python's for these characters).
-std::string py(const std::string& s) { return nlohmann::json(s).dump(); }
+const auto py = python_string;
 }  // namespace
 
 std::string write_snakefile(const Spec& spec, const std::string& dir, const RunSettings& settings) {

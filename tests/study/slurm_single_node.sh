@@ -93,21 +93,28 @@ srun -p koi hostname >/dev/null
 spec=$src/tests/study/tiny.json
 "$koi" study "$spec" -o "$work/local" --jobs 2 --threads 2 >"$work/local.out"
 "$koi" study "$spec" -o "$work/cluster" --jobs 2 --threads 2 --snakefile >/dev/null
-if ! (cd "$work/cluster" && snakemake --jobs 2 --latency-wait 30 \
-        --cluster "sbatch -p koi -c {threads} -o $work/cluster/slurm-%j.out" >"$work/snakemake.out" 2>&1); then
-  tail -n 40 "$work/snakemake.out"
-  exit 1
-fi
-jobs=$(ls "$work"/cluster/slurm-*.out 2>/dev/null | wc -l)
-if [ "$jobs" -lt 2 ]; then
-  echo "FAIL: expected the two points to run as SLURM jobs, found $jobs job logs"
-  exit 1
-fi
-if ! cmp "$work/local/study.csv" "$work/cluster/study.csv"; then
-  diff "$work/local/study.csv" "$work/cluster/study.csv" || true
-  exit 1
-fi
-echo "OK: $jobs SLURM jobs; study.csv through sbatch equals the local run's"
+# through_sbatch DIR WHAT RESULT: runs DIR/Snakefile through sbatch, requires two SLURM job logs
+# and RESULT byte-identical to the local run's (LOCAL_DIR/RESULT).
+through_sbatch() {
+  local dir=$1 what=$2 result=$3 local_dir=$4 n
+  if ! (cd "$dir" && snakemake --jobs 2 --latency-wait 30 \
+          --cluster "sbatch -p koi -c {threads} -o $dir/slurm-%j.out" >"$dir.snakemake.out" 2>&1); then
+    tail -n 40 "$dir.snakemake.out"
+    exit 1
+  fi
+  n=$(ls "$dir"/slurm-*.out 2>/dev/null | wc -l)
+  if [ "$n" -lt 2 ]; then
+    echo "FAIL: expected the two $what to run as SLURM jobs, found $n job logs"
+    exit 1
+  fi
+  if ! cmp "$local_dir/$result" "$dir/$result"; then
+    diff "$local_dir/$result" "$dir/$result" || true
+    exit 1
+  fi
+  echo "OK: $n SLURM jobs; $result of the $what through sbatch equals the local run's"
+}
+through_sbatch "$work/cluster" points study.csv "$work/local"
+
 
 # The same for a batch of koi run over a folder of videos (two rendered clips): its Snakefile
 # (koi run FOLDER -o DIR --snakefile) through sbatch gives the local batch's index.csv.
@@ -119,18 +126,4 @@ done
 flags=(--fps 100 --pixels-per-metre 2500 --cells-per-length 16 --jobs 2)
 "$koi" run "$work/videos" -o "$work/videos_local" "${flags[@]}" >"$work/videos_local.out"
 "$koi" run "$work/videos" -o "$work/videos_cluster" "${flags[@]}" --snakefile >/dev/null
-if ! (cd "$work/videos_cluster" && snakemake --jobs 2 --latency-wait 30 \
-        --cluster "sbatch -p koi -c {threads} -o $work/videos_cluster/slurm-%j.out" >"$work/snakemake_videos.out" 2>&1); then
-  tail -n 40 "$work/snakemake_videos.out"
-  exit 1
-fi
-video_jobs=$(ls "$work"/videos_cluster/slurm-*.out 2>/dev/null | wc -l)
-if [ "$video_jobs" -lt 2 ]; then
-  echo "FAIL: expected the two videos to run as SLURM jobs, found $video_jobs job logs"
-  exit 1
-fi
-if ! cmp "$work/videos_local/index.csv" "$work/videos_cluster/index.csv"; then
-  diff "$work/videos_local/index.csv" "$work/videos_cluster/index.csv" || true
-  exit 1
-fi
-echo "OK: $video_jobs SLURM jobs; the video batch's index.csv through sbatch equals the local run's"
+through_sbatch "$work/videos_cluster" videos index.csv "$work/videos_local"

@@ -150,5 +150,7 @@ std::string describe_exit(int status);  // "exit status N" or "killed by signal 
 // DIR/Snakefile: one rule per point calling koi simulate, and a final rule calling
 // `koi study SPEC -o DIR --collect` (docs/pipeline.md, "Studies on Snakemake and SLURM").
 std::string write_snakefile(const Spec& spec, const std::string& dir, const RunSettings& settings);
+// A Python string literal for a Snakefile (JSON's escapes are Python's for these characters).
+std::string python_string(const std::string& s);
 
 }  // namespace koi::study
